@@ -1,0 +1,5 @@
+# The `loupe` command line: a thin front end with one subcommand per job.
+file(GLOB LOUPE_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_executable(loupe ${LOUPE_APP_SOURCES})
+target_link_libraries(loupe PRIVATE loupe_render CLI11::CLI11)
+loupe_warnings(loupe)
