@@ -1,5 +1,6 @@
 #include "render/model.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 

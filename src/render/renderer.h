@@ -1,0 +1,56 @@
+#pragma once
+// Renders a scene through a pinhole or telecentric camera into an offscreen framebuffer and reads
+// the outputs back as cv::Mat in OpenCV's pixel convention (row 0 at the top, pixel centres at
+// integer coordinates). Works on any GlContext (EGL headless or a GLFW window).
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "render/gl_context.h"
+#include "render/scene.h"
+
+namespace loupe {
+
+struct RenderRequest {
+  bool color = true;
+  bool depth = false;
+  bool part_ids = false;
+  bool mask = false;
+  bool edges = false;
+  double crease_angle_deg = 30.0;
+  // A depth step of more than this many pixel footprints between neighbours is a silhouette.
+  double silhouette_depth_jump_px = 4.0;
+};
+
+struct RenderResult {
+  cv::Mat color;     // CV_8UC3, BGR, shaded
+  cv::Mat depth_mm;  // CV_32FC1, camera-frame z in mm; 0 where no surface
+  cv::Mat part_ids;  // CV_16UC1, 0 = background, see part_names
+  cv::Mat mask;      // CV_8UC1, 255 where a pixel centre is inside a silhouette, else 0
+  cv::Mat edges;     // CV_8UC1, 255 on silhouette and crease edges, else 0
+  std::vector<std::string> part_names;  // part_names[id] = "model/part"
+};
+
+class Renderer {
+ public:
+  // Compiles the shaders on `context`, which must outlive the renderer and be current whenever
+  // the renderer is used. Throws loupe::Error if the context cannot run them.
+  explicit Renderer(GlContext& context);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Throws loupe::Error for an invalid camera or a size beyond max_image_size().
+  RenderResult render(const Scene& scene, const Camera& camera, const RenderRequest& request = {});
+
+  // The largest width/height the context's framebuffers allow.
+  int max_image_size() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace loupe
