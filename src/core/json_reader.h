@@ -57,7 +57,9 @@ class JsonNode {
 class JsonDocument {
  public:
   explicit JsonDocument(const std::filesystem::path& file);
-  JsonNode root() const { return JsonNode(json_, file_, ""); }
+  JsonNode root() const& { return JsonNode(json_, file_, ""); }
+  // Nodes point into the document: taking the root of a temporary would dangle.
+  JsonNode root() && = delete;
 
  private:
   nlohmann::json json_;

@@ -1,7 +1,7 @@
 #include "core/pose.h"
 
-#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace loupe {
 
@@ -14,16 +14,18 @@ Eigen::Matrix3d rotation_from_euler_zyx(double z_rad, double y_rad, double x_rad
 }
 
 Eigen::Vector3d euler_zyx_from_rotation(const Eigen::Matrix3d& r) {
-  // R = Rz(z) Ry(y) Rx(x): r(2,0) = -sin(y), r(2,1) = cos(y) sin(x), r(2,2) = cos(y) cos(x),
-  // r(1,0) = sin(z) cos(y), r(0,0) = cos(z) cos(y).
-  const double sy = std::clamp(-r(2, 0), -1.0, 1.0);
-  const double y = std::asin(sy);
-  if (std::abs(sy) > 1.0 - 1e-12) {
-    // Gimbal lock: only z - x (or z + x) is defined; put it all in z.
-    const double z = std::atan2(-r(0, 1), r(1, 1));
-    return {z, y, 0.0};
-  }
-  return {std::atan2(r(1, 0), r(0, 0)), y, std::atan2(r(2, 1), r(2, 2))};
+  // R = Rz(z) Ry(y) Rx(x): (r(2,1), r(2,2)) = cos(y) (sin(x), cos(x)). Given x, M = R Rx(x)^T =
+  // Rz(z) Ry(y) has M(0,1) = -sin(z), M(1,1) = cos(z), M(2,0) = -sin(y), M(2,2) = cos(y); reading z
+  // and y from M keeps the angles consistent with x, so they reproduce R to rounding even near
+  // gimbal lock (asin(-r(2,0)) loses half the digits there, and a wide lock threshold a lot more).
+  double x = 0.0;
+  if (std::hypot(r(2, 1), r(2, 2)) > 4.0 * std::numeric_limits<double>::epsilon()) {
+    x = std::atan2(r(2, 1), r(2, 2));
+  }  // else gimbal lock: only z - x (or z + x) is defined; put it all in z.
+  const double cx = std::cos(x), sx = std::sin(x);
+  const double z = std::atan2(r(0, 2) * sx - r(0, 1) * cx, r(1, 1) * cx - r(1, 2) * sx);
+  const double y = std::atan2(-r(2, 0), r(2, 1) * sx + r(2, 2) * cx);
+  return {z, y, x};
 }
 
 Eigen::Isometry3d make_isometry(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation) {

@@ -1,0 +1,42 @@
+#include "render/distortion_warp.h"
+
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+
+namespace loupe {
+
+DistortionWarp::DistortionWarp(const PinholeIntrinsics& in, cv::Size size) : size_(size) {
+  if (size.width <= 0 || size.height <= 0) throw Error("DistortionWarp: empty image size");
+  map_x_.create(size, CV_32FC1);
+  map_y_.create(size, CV_32FC1);
+  cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      auto* mx = map_x_.ptr<float>(v);
+      auto* my = map_y_.ptr<float>(v);
+      for (int u = 0; u < size.width; ++u) {
+        // Distorted pixel -> distorted normalised -> ideal normalised -> ideal pixel.
+        const double yd = (v - in.cy) / in.fy;
+        const double xd = (u - in.cx - in.s * yd) / in.fx;
+        const Eigen::Vector2d xy = in.undistort({xd, yd});
+        mx[u] = static_cast<float>(in.fx * xy.x() + in.s * xy.y() + in.cx);
+        my[u] = static_cast<float>(in.fy * xy.y() + in.cy);
+      }
+    }
+  });
+}
+
+cv::Mat DistortionWarp::apply(const cv::Mat& ideal, int interpolation,
+                              const cv::Scalar& border) const {
+  if (ideal.size() != size_) {
+    throw Error("DistortionWarp: image is " + std::to_string(ideal.cols) + "x" +
+                std::to_string(ideal.rows) + ", the warp was made for " +
+                std::to_string(size_.width) + "x" + std::to_string(size_.height));
+  }
+  cv::Mat out;
+  cv::remap(ideal, out, map_x_, map_y_, interpolation, cv::BORDER_CONSTANT, border);
+  return out;
+}
+
+}  // namespace loupe
