@@ -48,14 +48,16 @@ void add_part(tinygltf::Model& gltf, const Part& part) {
   const std::size_t n = part.positions.size();
   // Eigen::Vector3f is three packed floats, so the vectors can be copied as they are.
   static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float));
-  const int pos_view =
-      add_view(gltf, part.positions.data(), n * sizeof(Eigen::Vector3f), TINYGLTF_TARGET_ARRAY_BUFFER);
-  const int nrm_view =
-      add_view(gltf, part.normals.data(), n * sizeof(Eigen::Vector3f), TINYGLTF_TARGET_ARRAY_BUFFER);
-  const int idx_view = add_view(gltf, part.indices.data(), part.indices.size() * sizeof(std::uint32_t),
-                                TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+  const int pos_view = add_view(gltf, part.positions.data(), n * sizeof(Eigen::Vector3f),
+                                TINYGLTF_TARGET_ARRAY_BUFFER);
+  const int nrm_view = add_view(gltf, part.normals.data(), n * sizeof(Eigen::Vector3f),
+                                TINYGLTF_TARGET_ARRAY_BUFFER);
+  const int idx_view =
+      add_view(gltf, part.indices.data(), part.indices.size() * sizeof(std::uint32_t),
+               TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
 
-  const int pos = add_accessor(gltf, pos_view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
+  const int pos =
+      add_accessor(gltf, pos_view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
   Eigen::Vector3f lo = part.positions[0];
   Eigen::Vector3f hi = part.positions[0];
   for (const auto& p : part.positions) {
@@ -64,7 +66,8 @@ void add_part(tinygltf::Model& gltf, const Part& part) {
   }
   gltf.accessors[pos].minValues = {lo.x(), lo.y(), lo.z()};
   gltf.accessors[pos].maxValues = {hi.x(), hi.y(), hi.z()};
-  const int nrm = add_accessor(gltf, nrm_view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
+  const int nrm =
+      add_accessor(gltf, nrm_view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
   const int idx = add_accessor(gltf, idx_view, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
                                TINYGLTF_TYPE_SCALAR, part.indices.size());
 
