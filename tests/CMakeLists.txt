@@ -1,7 +1,9 @@
 include(GoogleTest)
 
-# One test executable per test folder. Test data is found through environment variables set
-# here (never relative to the working directory): LOUPE_SOURCE_DIR, LOUPE_BINARY_DIR.
+# One test executable per test folder, with one ctest label. The repository is found through
+# ctest's environment (LOUPE_SOURCE_DIR), never relative to the working directory; programs of the
+# build tree are compiled in as absolute paths (LOUPE_EXE). gtest_discover_tests splits property
+# values at ';', so each test gets one label and one environment variable.
 function(loupe_add_test_dir dir label)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cc)
   if(NOT sources)
@@ -18,11 +20,21 @@ function(loupe_add_test_dir dir label)
     DISCOVERY_TIMEOUT 60
     PROPERTIES
       LABELS "${label}"
-      ENVIRONMENT "LOUPE_SOURCE_DIR=${PROJECT_SOURCE_DIR};LOUPE_BINARY_DIR=${PROJECT_BINARY_DIR};LOUPE_EXE=$<TARGET_FILE:loupe>")
+      ENVIRONMENT "LOUPE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
 loupe_add_test_dir(core core loupe_core)
 loupe_add_test_dir(render render loupe_render)
-loupe_add_test_dir(render/gl "render;gl" loupe_render)
+loupe_add_test_dir(render/gl gl loupe_render)
 loupe_add_test_dir(tools tools loupe_render)
-loupe_add_test_dir(app "app;gl" loupe_render)
+# The model generator's builders, checked in memory (tools/make_models).
+target_link_libraries(loupe_tools_tests PRIVATE loupe_model_builders)
+# The generator itself, for the regenerate-and-compare test.
+add_dependencies(loupe_tools_tests loupe_make_models)
+target_compile_definitions(loupe_tools_tests PRIVATE
+  LOUPE_MAKE_MODELS_EXE="$<TARGET_FILE:loupe_make_models>")
+loupe_add_test_dir(app gl loupe_render)
+if(TARGET loupe_app_tests)
+  add_dependencies(loupe_app_tests loupe)
+  target_compile_definitions(loupe_app_tests PRIVATE LOUPE_EXE="$<TARGET_FILE:loupe>")
+endif()

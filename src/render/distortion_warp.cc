@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "render/renderer.h"
 
 namespace loupe {
 
@@ -37,6 +38,13 @@ cv::Mat DistortionWarp::apply(const cv::Mat& ideal, int interpolation,
   cv::Mat out;
   cv::remap(ideal, out, map_x_, map_y_, interpolation, cv::BORDER_CONSTANT, border);
   return out;
+}
+
+void DistortionWarp::apply_to(RenderResult& r, const cv::Scalar& background_bgr) const {
+  if (!r.color.empty()) r.color = apply(r.color, cv::INTER_LINEAR, background_bgr);
+  for (cv::Mat* m : {&r.depth_mm, &r.part_ids, &r.mask, &r.edges}) {
+    if (!m->empty()) *m = apply(*m, cv::INTER_NEAREST);
+  }
 }
 
 }  // namespace loupe

@@ -11,6 +11,8 @@
 
 namespace loupe {
 
+struct RenderResult;
+
 class DistortionWarp {
  public:
   DistortionWarp(const PinholeIntrinsics& intrinsics, cv::Size size);
@@ -19,6 +21,10 @@ class DistortionWarp {
   // INTER_NEAREST for ids, masks, edges and depth (values must not be blended).
   cv::Mat apply(const cv::Mat& ideal, int interpolation = cv::INTER_LINEAR,
                 const cv::Scalar& border = cv::Scalar::all(0)) const;
+
+  // Warps every output a rendering holds: colour bilinearly (background outside the ideal frame),
+  // depth, ids, mask and edges by nearest neighbour.
+  void apply_to(RenderResult& rendering, const cv::Scalar& background_bgr) const;
 
   cv::Size size() const { return size_; }
   // The ideal-image position that distorted pixel (u, v) samples.

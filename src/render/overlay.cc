@@ -76,14 +76,21 @@ cv::Mat compose_overlay(const cv::Mat& real, const RenderResult& r, const Overla
   cv::addWeighted(out, 1.0 - o.opacity, layer, o.opacity, 0.0, blended);
   blended.copyTo(out, where);
 
-  const double font = o.font_scale > 0 ? o.font_scale : std::max(0.4, out.rows / 1200.0);
+  const double font = o.font_scale > 0 ? o.font_scale : std::max(0.4, out.rows / 1800.0);
   const int thickness = std::max(1, static_cast<int>(font * 1.5));
   for (const auto& a : annotations) {
     if (!a.pixel.allFinite()) continue;
     const cv::Point p(static_cast<int>(std::lround(a.pixel.x())), static_cast<int>(std::lround(a.pixel.y())));
     cv::drawMarker(out, p, o.annotation_color, cv::MARKER_CROSS, static_cast<int>(20 * font), thickness);
-    cv::putText(out, format_annotation(a), p + cv::Point(static_cast<int>(12 * font), static_cast<int>(-10 * font)),
-                cv::FONT_HERSHEY_SIMPLEX, font, o.annotation_color, thickness, cv::LINE_AA);
+    const std::string text = format_annotation(a);
+    int baseline = 0;
+    const cv::Size text_size = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, font, thickness, &baseline);
+    // Right of the marker, or left of it where the label would leave the image.
+    const int gap = static_cast<int>(12 * font);
+    cv::Point at = p + cv::Point(gap, -gap);
+    if (at.x + text_size.width > out.cols) at.x = p.x - gap - text_size.width;
+    if (at.y - text_size.height < 0) at.y = p.y + gap + text_size.height;
+    cv::putText(out, text, at, cv::FONT_HERSHEY_SIMPLEX, font, o.annotation_color, thickness, cv::LINE_AA);
   }
   return out;
 }

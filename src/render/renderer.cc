@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
@@ -265,10 +266,22 @@ struct Renderer::Impl {
     glBindTexture(GL_TEXTURE_2D, normal_tex);
     glActiveTexture(GL_TEXTURE0);
     // One pixel's footprint: z / fx for a pinhole camera, 1 / sx for a telecentric one.
-    const double footprint = camera.is_pinhole() ? 1.0 / camera.pinhole().fx
-                                                 : 1.0 / std::abs(camera.telecentric().sx);
-    glUniform1f(prog.uniform("u_depth_jump_scale"),
-                static_cast<float>(request.silhouette_depth_jump_px * footprint));
+    Eigen::Matrix3d cam_from_pixel = Eigen::Matrix3d::Zero();
+    double footprint = 0;
+    if (camera.is_pinhole()) {
+      cam_from_pixel = camera.pinhole().K().inverse();
+      footprint = 1.0 / camera.pinhole().fx;
+    } else {
+      const auto& in = camera.telecentric();
+      cam_from_pixel(0, 0) = 1.0 / in.sx;
+      cam_from_pixel(0, 2) = -in.cx / in.sx;
+      cam_from_pixel(1, 1) = 1.0 / in.sy;
+      cam_from_pixel(1, 2) = -in.cy / in.sy;
+      footprint = 1.0 / std::abs(in.sx);
+    }
+    const Eigen::Matrix3f cam_from_pixel_f = cam_from_pixel.cast<float>();
+    glUniformMatrix3fv(prog.uniform("u_cam_from_pixel"), 1, GL_FALSE, cam_from_pixel_f.data());
+    glUniform1f(prog.uniform("u_gap_scale"), static_cast<float>(request.silhouette_gap_px * footprint));
     glUniform1i(prog.uniform("u_telecentric"), camera.is_pinhole() ? 0 : 1);
     glUniform1f(prog.uniform("u_cos_crease"),
                 static_cast<float>(std::cos(request.crease_angle_deg * M_PI / 180.0)));

@@ -20,8 +20,9 @@ struct RenderRequest {
   bool mask = false;
   bool edges = false;
   double crease_angle_deg = 30.0;
-  // A depth step of more than this many pixel footprints between neighbours is a silhouette.
-  double silhouette_depth_jump_px = 4.0;
+  // Neighbours on one part whose points lie more than this many pixel footprints off each
+  // other's tangent planes are on two sides of an occlusion (a silhouette within the part).
+  double silhouette_gap_px = 2.0;
 };
 
 struct RenderResult {

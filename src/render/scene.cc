@@ -106,6 +106,22 @@ Scene load_scene(const std::filesystem::path& file) {
   }
   if (auto b = root.find("background")) scene.background = color_from_json(*b);
   if (auto a = root.find("ambient")) scene.ambient = color_from_json(*a);
+  if (auto list = root.find("annotations")) {
+    for (const JsonNode& a : list->items()) {
+      const std::string name = a.as_string();
+      const auto slash = name.find('/');
+      if (slash == std::string::npos) a.fail("expected 'model/datum'");
+      const SceneModel* sm = nullptr;
+      for (const auto& m : scene.models) {
+        if (m.name == name.substr(0, slash)) sm = &m;
+      }
+      if (sm == nullptr) a.fail("no model named '" + name.substr(0, slash) + "'");
+      if (sm->model->find_datum(name.substr(slash + 1)) == nullptr) {
+        a.fail("model '" + sm->name + "' has no datum '" + name.substr(slash + 1) + "'");
+      }
+      scene.annotations.push_back(name);
+    }
+  }
   return scene;
 }
 

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,6 +33,13 @@ struct Scene {
   std::vector<DirectionalLight> lights;
   Eigen::Vector3f background{0.08f, 0.08f, 0.1f};
   Eigen::Vector3f ambient{0.25f, 0.25f, 0.25f};
+  // Datums ("model/datum") the overlay labels with their coordinates.
+  std::vector<std::string> annotations;
+
+  // The background as an 8-bit BGR colour (OpenCV's channel order).
+  cv::Scalar background_bgr() const {
+    return {background.z() * 255.0, background.y() * 255.0, background.x() * 255.0};
+  }
 
   // Throws loupe::Error listing the names available when there is no such camera / model.
   const Camera& camera(const std::string& name) const;

@@ -1,0 +1,18 @@
+#pragma once
+// Each subcommand of `loupe` registers itself on the CLI11 app and returns its exit code through
+// the callback. Errors (loupe::Error) propagate to main(), which prints them.
+#include <CLI/CLI.hpp>
+#include <filesystem>
+
+namespace loupe::app {
+
+void add_render_command(CLI::App& app);
+void add_session_command(CLI::App& app);
+void add_view_command(CLI::App& app);
+void add_model_info_command(CLI::App& app);
+
+// The repository's assets/ folder: $LOUPE_ASSET_DIR if set, else the one this binary was built
+// from. Used only for defaults; every path can be given on the command line.
+std::filesystem::path default_asset_dir();
+
+}  // namespace loupe::app
