@@ -36,5 +36,6 @@ target_compile_definitions(loupe_tools_tests PRIVATE
 loupe_add_test_dir(app gl loupe_render)
 if(TARGET loupe_app_tests)
   add_dependencies(loupe_app_tests loupe)
-  target_compile_definitions(loupe_app_tests PRIVATE LOUPE_EXE="$<TARGET_FILE:loupe>")
+  target_compile_definitions(loupe_app_tests PRIVATE LOUPE_EXE="$<TARGET_FILE:loupe>"
+    LOUPE_SOURCE_DIR_FALLBACK="${PROJECT_SOURCE_DIR}")
 endif()

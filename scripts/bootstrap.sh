@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package that loupe's build, tests and tools need. Idempotent: when all
+# are present it does nothing; otherwise one `apt-get update`, then one install.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  g++ cmake ninja-build pkg-config git
+  # libraries
+  libeigen3-dev libopencv-dev nlohmann-json3-dev libcli11-dev
+  libtinygltf-dev libstb-dev libassimp-dev
+  # OpenGL: headers, glvnd, Mesa's EGL/GLX and llvmpipe for machines without a GPU, GLFW
+  libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libglfw3-dev
+  # tests and benchmarks; a virtual display for the window tests
+  libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]} == 0)); then
+  echo "bootstrap: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+sudo=()
+if [[ $(id -u) -ne 0 ]]; then sudo=(sudo); fi
+echo "bootstrap: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update
+"${sudo[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
