@@ -6,8 +6,7 @@
 //    that a smooth surface seen at grazing angles is not mistaken for an edge),
 //  - across a crease: the normals turn by more than the crease angle (marked on one side only).
 layout(binding = 0) uniform usampler2D u_part_id;
-layout(binding = 1) uniform sampler2D u_depth_mm;
-layout(binding = 2) uniform sampler2D u_normal;
+layout(binding = 1) uniform sampler2D u_normal_depth;  // xyz: unit normal, w: camera z (mm)
 // OpenCV pixel (u, v, 1) -> camera point: K^-1 (times z) for a pinhole camera; for a telecentric
 // one it gives (x, y, 0) and z is added.
 uniform mat3 u_cam_from_pixel;
@@ -30,9 +29,10 @@ void main() {
   uint id = texelFetch(u_part_id, p, 0).r;
   float edge = 0.0;
   if (id != 0u) {
-    float z = texelFetch(u_depth_mm, p, 0).r;
+    vec4 nz = texelFetch(u_normal_depth, p, 0);
+    float z = nz.w;
     vec3 xp = cam_point(p, z);
-    vec3 n = texelFetch(u_normal, p, 0).xyz;
+    vec3 n = nz.xyz;
     float gap = u_telecentric ? u_gap_scale : u_gap_scale * z;
     const ivec2 offsets[4] = ivec2[4](ivec2(1, 0), ivec2(-1, 0), ivec2(0, 1), ivec2(0, -1));
     for (int k = 0; k < 4; ++k) {
@@ -42,8 +42,9 @@ void main() {
         edge = 1.0;
         break;
       }
-      vec3 xq = cam_point(q, texelFetch(u_depth_mm, q, 0).r);
-      vec3 nq = texelFetch(u_normal, q, 0).xyz;
+      vec4 nzq = texelFetch(u_normal_depth, q, 0);
+      vec3 xq = cam_point(q, nzq.w);
+      vec3 nq = nzq.xyz;
       // Only the nearer side of an occlusion is marked: q must lie behind p.
       if (xq.z > xp.z && max(abs(dot(n, xq - xp)), abs(dot(nq, xp - xq))) > gap) {
         edge = 1.0;

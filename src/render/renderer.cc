@@ -106,7 +106,7 @@ struct Renderer::Impl {
   // Framebuffer objects, reallocated when the size changes.
   int fb_width = 0, fb_height = 0;
   GLuint geometry_fbo = 0, edge_fbo = 0;
-  GLuint color_tex = 0, depth_mm_tex = 0, id_tex = 0, normal_tex = 0, edge_tex = 0;
+  GLuint color_tex = 0, depth_mm_tex = 0, id_tex = 0, normal_depth_tex = 0, edge_tex = 0;
   GLuint depth_rb = 0;
   int max_size = 0;
 
@@ -120,12 +120,12 @@ struct Renderer::Impl {
   }
 
   void free_framebuffers() {
-    GLuint textures[] = {color_tex, depth_mm_tex, id_tex, normal_tex, edge_tex};
+    GLuint textures[] = {color_tex, depth_mm_tex, id_tex, normal_depth_tex, edge_tex};
     glDeleteTextures(5, textures);
     glDeleteRenderbuffers(1, &depth_rb);
     glDeleteFramebuffers(1, &geometry_fbo);
     glDeleteFramebuffers(1, &edge_fbo);
-    color_tex = depth_mm_tex = id_tex = normal_tex = edge_tex = depth_rb = 0;
+    color_tex = depth_mm_tex = id_tex = normal_depth_tex = edge_tex = depth_rb = 0;
     geometry_fbo = edge_fbo = 0;
     fb_width = fb_height = 0;
   }
@@ -146,7 +146,7 @@ struct Renderer::Impl {
     color_tex = make_texture(GL_RGBA8, w, h);
     depth_mm_tex = make_texture(GL_R32F, w, h);
     id_tex = make_texture(GL_R16UI, w, h);
-    normal_tex = make_texture(GL_RGBA16F, w, h);
+    normal_depth_tex = make_texture(GL_RGBA32F, w, h);  // normal + depth for the edge pass
     edge_tex = make_texture(GL_RGBA8, w, h);
     glGenRenderbuffers(1, &depth_rb);
     glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
@@ -157,7 +157,7 @@ struct Renderer::Impl {
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color_tex, 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, depth_mm_tex, 0);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, id_tex, 0);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT3, GL_TEXTURE_2D, normal_tex, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT3, GL_TEXTURE_2D, normal_depth_tex, 0);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
     const GLenum buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
                               GL_COLOR_ATTACHMENT3};
@@ -186,8 +186,19 @@ struct Renderer::Impl {
     return models.emplace(model.get(), std::move(gpu)).first->second;
   }
 
-  void draw_geometry(const Scene& scene, const Camera& camera) {
+  void draw_geometry(const Scene& scene, const Camera& camera, const RenderRequest& request) {
     glBindFramebuffer(GL_FRAMEBUFFER, geometry_fbo);
+    // Only the attachments the request needs are written: on a software rasteriser every
+    // attachment costs memory bandwidth per pixel. Edges need ids and normals with depth.
+    const bool want_color = request.color;
+    const bool want_depth = request.depth;
+    const bool want_ids = request.part_ids || request.mask || request.edges;
+    const bool want_normals = request.edges;
+    const GLenum buffers[] = {want_color ? GLenum(GL_COLOR_ATTACHMENT0) : GLenum(GL_NONE),
+                              want_depth ? GLenum(GL_COLOR_ATTACHMENT1) : GLenum(GL_NONE),
+                              want_ids ? GLenum(GL_COLOR_ATTACHMENT2) : GLenum(GL_NONE),
+                              want_normals ? GLenum(GL_COLOR_ATTACHMENT3) : GLenum(GL_NONE)};
+    glDrawBuffers(4, buffers);
     glViewport(0, 0, camera.width, camera.height);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
@@ -200,33 +211,36 @@ struct Renderer::Impl {
     const float zero[4] = {0, 0, 0, 0};
     const GLuint zero_u[4] = {0, 0, 0, 0};
     const float far_depth = 1.0f;
-    glClearBufferfv(GL_COLOR, 0, bg);
-    glClearBufferfv(GL_COLOR, 1, zero);
-    glClearBufferuiv(GL_COLOR, 2, zero_u);
-    glClearBufferfv(GL_COLOR, 3, zero);
+    if (want_color) glClearBufferfv(GL_COLOR, 0, bg);
+    if (want_depth) glClearBufferfv(GL_COLOR, 1, zero);
+    if (want_ids) glClearBufferuiv(GL_COLOR, 2, zero_u);
+    if (want_normals) glClearBufferfv(GL_COLOR, 3, zero);
     glClearBufferfv(GL_DEPTH, 0, &far_depth);
 
     GlProgram& prog = *mesh_program;
     glUseProgram(prog.id());
     const Eigen::Matrix4f clip = to_float(clip_from_cam(camera));
     glUniformMatrix4fv(prog.uniform("u_clip_from_cam"), 1, GL_FALSE, clip.data());
-    const int light_count = static_cast<int>(std::min<std::size_t>(scene.lights.size(), 8));
-    std::vector<float> dirs, colors;
-    for (int i = 0; i < light_count; ++i) {
+    if (scene.lights.size() > static_cast<std::size_t>(kMaxLights)) {
+      throw Error("renderer: " + std::to_string(scene.lights.size()) + " lights, at most " +
+                  std::to_string(kMaxLights) + " are supported");
+    }
+    // Unused light slots get colour zero: the shader loops over all kMaxLights.
+    std::vector<float> dirs(3 * kMaxLights, 0.0f), colors(3 * kMaxLights, 0.0f);
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
       const Eigen::Vector3f d =
-          (camera.cam_from_world.linear() * scene.lights[i].direction_in_world).cast<float>();
-      dirs.insert(dirs.end(), {d.x(), d.y(), d.z()});
-      const auto& c = scene.lights[i].color;
-      colors.insert(colors.end(), {c.x(), c.y(), c.z()});
+          (camera.cam_from_world.linear() * scene.lights[i].direction_in_world.normalized())
+              .cast<float>();
+      const Eigen::Vector3f& c = scene.lights[i].color;
+      for (int k = 0; k < 3; ++k) {
+        dirs[3 * i + k] = d[k];
+        colors[3 * i + k] = c[k];
+      }
     }
-    glUniform1i(prog.uniform("u_light_count"), light_count);
-    if (light_count > 0) {
-      glUniform3fv(prog.uniform("u_light_dir_cam[0]"), light_count, dirs.data());
-      glUniform3fv(prog.uniform("u_light_color[0]"), light_count, colors.data());
-    }
+    glUniform3fv(prog.uniform("u_light_dir_cam[0]"), kMaxLights, dirs.data());
+    glUniform3fv(prog.uniform("u_light_color[0]"), kMaxLights, colors.data());
     glUniform3f(prog.uniform("u_ambient"), scene.ambient.x(), scene.ambient.y(), scene.ambient.z());
     glUniform1f(prog.uniform("u_specular"), 0.25f);
-    glUniform1f(prog.uniform("u_shininess"), 32.0f);
     glUniform1i(prog.uniform("u_telecentric"), camera.is_pinhole() ? 0 : 1);
 
     GLuint next_id = 1;
@@ -261,9 +275,7 @@ struct Renderer::Impl {
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, id_tex);
     glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D, depth_mm_tex);
-    glActiveTexture(GL_TEXTURE2);
-    glBindTexture(GL_TEXTURE_2D, normal_tex);
+    glBindTexture(GL_TEXTURE_2D, normal_depth_tex);
     glActiveTexture(GL_TEXTURE0);
     // One pixel's footprint: z / fx for a pinhole camera, 1 / sx for a telecentric one.
     Eigen::Matrix3d cam_from_pixel = Eigen::Matrix3d::Zero();
@@ -290,16 +302,20 @@ struct Renderer::Impl {
     gl_check("computing edges");
   }
 
-  cv::Mat read(GLuint fbo, GLenum attachment, GLenum format, GLenum type, int cv_type,
-               const Camera& camera) {
-    cv::Mat out(camera.height, camera.width, cv_type);
+  // Reads one attachment into `out`, reusing its memory when the size and type already match
+  // (fresh 20 MB buffers per frame cost more in page faults than the read itself).
+  void read(GLuint fbo, GLenum attachment, GLenum format, GLenum type, int cv_type,
+            const Camera& camera, cv::Mat& out) {
+    out.create(camera.height, camera.width, cv_type);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
     glReadBuffer(attachment);
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glReadPixels(0, 0, camera.width, camera.height, format, type, out.data);
     gl_check("reading back a render output");
-    return out;
   }
+
+  // Staging buffers for outputs that are converted after reading.
+  cv::Mat rgba_staging, ids_staging;
 };
 
 Renderer::Renderer(GlContext& context) : impl_(std::make_unique<Impl>()) {
@@ -322,6 +338,13 @@ int Renderer::max_image_size() const { return impl_->max_size; }
 
 RenderResult Renderer::render(const Scene& scene, const Camera& camera,
                               const RenderRequest& request) {
+  RenderResult result;
+  render_into(scene, camera, request, result);
+  return result;
+}
+
+void Renderer::render_into(const Scene& scene, const Camera& camera, const RenderRequest& request,
+                           RenderResult& result) {
   camera.validate();
   if (camera.width > impl_->max_size || camera.height > impl_->max_size) {
     throw Error("camera '" + camera.name + "': " + std::to_string(camera.width) + "x" +
@@ -331,32 +354,37 @@ RenderResult Renderer::render(const Scene& scene, const Camera& camera,
   impl_->context->make_current();
   GlStateGuard guard;
   impl_->ensure_framebuffers(camera.width, camera.height);
-  impl_->draw_geometry(scene, camera);
+  impl_->draw_geometry(scene, camera, request);
   if (request.edges) impl_->draw_edges(camera, request);
 
-  RenderResult result;
   result.part_names = part_id_names(scene);
   const GLuint geo = impl_->geometry_fbo;
   if (request.color) {
-    const cv::Mat rgba =
-        impl_->read(geo, GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, CV_8UC4, camera);
-    cv::cvtColor(rgba, result.color, cv::COLOR_RGBA2BGR);
+    impl_->read(geo, GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, CV_8UC4, camera,
+                impl_->rgba_staging);
+    cv::cvtColor(impl_->rgba_staging, result.color, cv::COLOR_RGBA2BGR);
+  } else {
+    result.color.release();
   }
   if (request.depth) {
-    result.depth_mm = impl_->read(geo, GL_COLOR_ATTACHMENT1, GL_RED, GL_FLOAT, CV_32FC1, camera);
+    impl_->read(geo, GL_COLOR_ATTACHMENT1, GL_RED, GL_FLOAT, CV_32FC1, camera, result.depth_mm);
+  } else {
+    result.depth_mm.release();
   }
   if (request.part_ids || request.mask) {
-    cv::Mat ids = impl_->read(geo, GL_COLOR_ATTACHMENT2, GL_RED_INTEGER, GL_UNSIGNED_SHORT,
-                              CV_16UC1, camera);
+    cv::Mat& ids = request.part_ids ? result.part_ids : impl_->ids_staging;
+    impl_->read(geo, GL_COLOR_ATTACHMENT2, GL_RED_INTEGER, GL_UNSIGNED_SHORT, CV_16UC1, camera, ids);
     if (request.mask) cv::compare(ids, 0, result.mask, cv::CMP_NE);
-    if (request.part_ids) result.part_ids = ids;
   }
+  if (!request.part_ids) result.part_ids.release();
+  if (!request.mask) result.mask.release();
   if (request.edges) {
-    const cv::Mat rgba = impl_->read(impl_->edge_fbo, GL_COLOR_ATTACHMENT0, GL_RGBA,
-                                     GL_UNSIGNED_BYTE, CV_8UC4, camera);
-    cv::extractChannel(rgba, result.edges, 0);
+    impl_->read(impl_->edge_fbo, GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, CV_8UC4, camera,
+                impl_->rgba_staging);
+    cv::extractChannel(impl_->rgba_staging, result.edges, 0);
+  } else {
+    result.edges.release();
   }
-  return result;
 }
 
 }  // namespace loupe

@@ -45,6 +45,10 @@ class Renderer {
 
   // Throws loupe::Error for an invalid camera or a size beyond max_image_size().
   RenderResult render(const Scene& scene, const Camera& camera, const RenderRequest& request = {});
+  // The same into an existing result, reusing its images' memory where sizes match (for loops
+  // that render every frame). Outputs not requested are released.
+  void render_into(const Scene& scene, const Camera& camera, const RenderRequest& request,
+                   RenderResult& result);
 
   // The largest width/height the context's framebuffers allow.
   int max_image_size() const;

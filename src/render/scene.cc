@@ -89,6 +89,9 @@ Scene load_scene(const std::filesystem::path& file) {
     scene.cameras.push_back(std::move(cam));
   }
   if (auto lights = root.find("lights")) {
+    if (lights->size() > static_cast<std::size_t>(kMaxLights)) {
+      lights->fail("at most " + std::to_string(kMaxLights) + " lights are supported");
+    }
     for (const JsonNode& l : lights->items()) {
       const std::string type = l.get_string("type", "directional");
       if (type != "directional") l.at("type").fail("only 'directional' lights are supported");

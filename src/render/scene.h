@@ -27,6 +27,9 @@ struct DirectionalLight {
   Eigen::Vector3f color{1, 1, 1};                // linear RGB, may exceed 1 for intensity
 };
 
+// The renderer's limit (shaders/mesh.frag loops over this many lights).
+inline constexpr int kMaxLights = 4;
+
 struct Scene {
   std::vector<SceneModel> models;
   std::vector<Camera> cameras;
