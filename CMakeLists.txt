@@ -29,6 +29,7 @@ find_package(TinyGLTF REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(src/render)
+add_subdirectory(src/hw)
 add_subdirectory(tools/make_models)
 add_subdirectory(src/app)
 

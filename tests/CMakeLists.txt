@@ -26,6 +26,7 @@ endfunction()
 loupe_add_test_dir(core core loupe_core)
 loupe_add_test_dir(render render loupe_render)
 loupe_add_test_dir(render/gl gl loupe_render)
+loupe_add_test_dir(hw hw loupe_hw)
 loupe_add_test_dir(tools tools loupe_render)
 # The model generator's builders, checked in memory (tools/make_models).
 target_link_libraries(loupe_tools_tests PRIVATE loupe_model_builders)

@@ -1,0 +1,6 @@
+# loupe_hw: device interfaces, the motion layer, the simulated bench and real drivers.
+# Below it only render and core.
+file(GLOB LOUPE_HW_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_library(loupe_hw ${LOUPE_HW_SOURCES})
+target_link_libraries(loupe_hw PUBLIC loupe_render loupe_core)
+loupe_warnings(loupe_hw)
