@@ -4,6 +4,8 @@
 // reaches an axis through the motion layer (motion_guard.h), never directly.
 #include <string>
 
+#include "core/error.h"
+
 namespace loupe::hw {
 
 enum class AxisKind { kTranslation /* mm */, kRotation /* rad */ };
@@ -28,6 +30,12 @@ class Axis {
   virtual void stop() = 0;            // decelerating stop
   virtual void emergency_stop() = 0;  // immediate stop
   virtual AxisStatus status() const = 0;
+  // Travel speed (mm/s or rad/s) for the next moves; axes with a fixed speed refuse.
+  virtual void set_speed(double speed) {
+    (void)speed;
+    throw Error("axis '" + name() + "': speed is not adjustable");
+  }
+  virtual double speed() const { return 0.0; }
 };
 
 }  // namespace loupe::hw

@@ -1,0 +1,155 @@
+#include "hw/motion_layer.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/log.h"
+#include "core/units.h"
+
+namespace loupe::hw {
+namespace {
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+const char* unit(AxisKind kind) { return kind == AxisKind::kTranslation ? "mm" : "rad"; }
+
+}  // namespace
+
+void AxisLimits::check(const std::string& axis_name) const {
+  const std::string who = "axis '" + axis_name + "' limits: ";
+  if (!(soft_max > soft_min)) throw Error(who + "soft_max must exceed soft_min");
+  if (!(max_step > 0)) throw Error(who + "max_step must be positive");
+  if (!(max_speed > 0)) throw Error(who + "max_speed must be positive");
+}
+
+void MotionLayer::add_axis(std::shared_ptr<Axis> axis, const AxisLimits& limits) {
+  if (!axis) throw Error("motion layer: null axis");
+  const std::string name = axis->name();
+  if (axes_.count(name) != 0) throw Error("motion layer: duplicate axis '" + name + "'");
+  limits.check(name);
+  axes_[name] = {std::move(axis), limits};
+  order_.push_back(name);
+}
+
+bool MotionLayer::has_axis(const std::string& name) const { return axes_.count(name) != 0; }
+std::vector<std::string> MotionLayer::axis_names() const { return order_; }
+const AxisLimits& MotionLayer::limits(const std::string& name) const { return entry(name).limits; }
+
+MotionLayer::Entry& MotionLayer::entry(const std::string& name) {
+  auto it = axes_.find(name);
+  if (it == axes_.end()) {
+    std::string list;
+    for (const auto& n : order_) list += (list.empty() ? "" : ", ") + n;
+    throw MotionRefused("no axis named '" + name + "' (axes: " + list + ")");
+  }
+  return it->second;
+}
+
+const MotionLayer::Entry& MotionLayer::entry(const std::string& name) const {
+  return const_cast<MotionLayer*>(this)->entry(name);
+}
+
+void MotionLayer::refuse_if_faulted(const std::string& what) const {
+  if (fault_) throw MotionRefused(what + " refused: fault latched (" + *fault_ + "); reset first");
+}
+
+void MotionLayer::move_to(const std::string& name, double position) {
+  Entry& e = entry(name);
+  const std::string what = "axis '" + name + "': move to " + fmt(position) + " " + unit(e.axis->kind());
+  refuse_if_faulted(what);
+  if (!std::isfinite(position)) throw MotionRefused(what + " refused: not a finite position");
+  if (position < e.limits.soft_min || position > e.limits.soft_max) {
+    throw MotionRefused(what + " refused: outside the soft limits [" + fmt(e.limits.soft_min) + ", " +
+                        fmt(e.limits.soft_max) + "]");
+  }
+  const AxisStatus s = e.axis->status();
+  const double step = std::abs(position - s.target);
+  if (step > e.limits.max_step) {
+    throw MotionRefused(what + " refused: a step of " + fmt(step) + " exceeds the maximum " +
+                        fmt(e.limits.max_step) + " per command");
+  }
+  e.axis->move_to(position);
+  LOUPE_LOG(kDebug, what);
+}
+
+void MotionLayer::move_by(const std::string& name, double delta) {
+  const Entry& e = entry(name);
+  move_to(name, e.axis->status().target + delta);
+}
+
+void MotionLayer::set_speed(const std::string& name, double speed) {
+  Entry& e = entry(name);
+  const std::string what = "axis '" + name + "': speed " + fmt(speed) + " " + unit(e.axis->kind()) + "/s";
+  refuse_if_faulted(what);
+  if (!(speed > 0) || speed > e.limits.max_speed) {
+    throw MotionRefused(what + " refused: outside (0, " + fmt(e.limits.max_speed) + "]");
+  }
+  e.axis->set_speed(speed);
+}
+
+void MotionLayer::stop(const std::string& name) { entry(name).axis->stop(); }
+
+void MotionLayer::emergency_stop(const std::string& reason) {
+  for (const auto& name : order_) axes_[name].axis->emergency_stop();
+  if (!fault_) fault_ = "emergency stop: " + reason;
+  LOUPE_LOG(kWarn, "motion layer: " << *fault_);
+}
+
+void MotionLayer::report_fault(const std::string& reason) {
+  for (const auto& name : order_) axes_[name].axis->stop();
+  if (!fault_) fault_ = reason;
+  LOUPE_LOG(kWarn, "motion layer: fault: " << reason);
+}
+
+void MotionLayer::poll() {
+  for (const auto& name : order_) {
+    const AxisStatus s = axes_[name].axis->status();
+    if (s.fault) report_fault("axis '" + name + "': " + (s.fault_reason.empty() ? "fault" : s.fault_reason));
+    if (s.at_limit) report_fault("axis '" + name + "': limit switch at " + fmt(s.position));
+  }
+}
+
+void MotionLayer::reset() {
+  for (const auto& name : order_) {
+    const AxisStatus s = axes_[name].axis->status();
+    if (s.fault) throw MotionRefused("reset refused: axis '" + name + "' still reports a fault");
+  }
+  fault_.reset();
+}
+
+AxisStatus MotionLayer::status(const std::string& name) const { return entry(name).axis->status(); }
+
+bool MotionLayer::any_moving() const {
+  for (const auto& [name, e] : axes_) {
+    if (e.axis->status().moving) return true;
+  }
+  return false;
+}
+
+double parse_motion_value(const std::string& text, AxisKind kind) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    throw Error("'" + text + "': expected a number with a unit (150um, 0.2mm, 0.5deg, 0.01rad)");
+  }
+  std::string u = text.substr(used);
+  u.erase(0, u.find_first_not_of(' '));
+  if (kind == AxisKind::kTranslation) {
+    if (u == "um") return um_to_mm(value);
+    if (u == "mm") return value;
+  } else {
+    if (u == "deg") return deg_to_rad(value);
+    if (u == "rad") return value;
+  }
+  throw Error("'" + text + "': unit '" + u + "' does not fit a " +
+              (kind == AxisKind::kTranslation ? "translation (um, mm)" : "rotation (deg, rad)") + " axis");
+}
+
+}  // namespace loupe::hw

@@ -1,0 +1,77 @@
+#pragma once
+// The one motion layer every stage command of loupe passes: soft limits per axis, a maximum step
+// per command, speed limits and an emergency stop. A refused command throws MotionRefused saying
+// why. A fault (emergency stop, an axis reporting a fault or a hit limit switch, a contact
+// reported by the bench) latches: every later command is refused until reset().
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "hw/axis.h"
+
+namespace loupe::hw {
+
+class MotionRefused : public Error {
+ public:
+  using Error::Error;
+};
+
+struct AxisLimits {
+  double soft_min = -1e9;  // mm or rad
+  double soft_max = 1e9;
+  double max_step = 1e9;   // largest |target - current target| of one command
+  double max_speed = 1e9;  // largest speed a command may set
+
+  void check(const std::string& axis_name) const;
+};
+
+class MotionLayer {
+ public:
+  // Throws loupe::Error for a duplicate name or bad limits.
+  void add_axis(std::shared_ptr<Axis> axis, const AxisLimits& limits);
+
+  bool has_axis(const std::string& name) const;
+  std::vector<std::string> axis_names() const;
+  const AxisLimits& limits(const std::string& name) const;
+
+  // Absolute and relative moves; throw MotionRefused with the reason when refused.
+  void move_to(const std::string& axis, double position);
+  void move_by(const std::string& axis, double delta);
+  void set_speed(const std::string& axis, double speed);
+  void stop(const std::string& axis);
+
+  // Stops every axis at once and latches a fault with the reason.
+  void emergency_stop(const std::string& reason);
+  // Latches a fault reported from outside the axes (a contact on the simulated bench, say).
+  void report_fault(const std::string& reason);
+  // Looks at every axis's status and latches a fault if one reports a fault or a limit switch.
+  void poll();
+  std::optional<std::string> fault() const { return fault_; }
+  // Clears a latched fault (the operator's decision); throws if an axis still reports one.
+  void reset();
+
+  AxisStatus status(const std::string& axis) const;
+  bool any_moving() const;
+
+ private:
+  struct Entry {
+    std::shared_ptr<Axis> axis;
+    AxisLimits limits;
+  };
+  Entry& entry(const std::string& name);
+  const Entry& entry(const std::string& name) const;
+  void refuse_if_faulted(const std::string& what) const;
+
+  std::map<std::string, Entry> axes_;
+  std::vector<std::string> order_;
+  std::optional<std::string> fault_;
+};
+
+// Parses "150um", "-0.2 mm", "0.5deg", "0.01rad" into mm or rad; throws loupe::Error otherwise.
+// The unit must suit the axis kind.
+double parse_motion_value(const std::string& text, AxisKind kind);
+
+}  // namespace loupe::hw
