@@ -1,0 +1,65 @@
+#pragma once
+// A bench configuration (JSON; schema in docs/bench-format.md): the nominal scene (parts and
+// cameras), the stages that carry parts and cameras, per-camera imaging settings, and how far the
+// simulated truth departs from the nominal.
+#include <Eigen/Core>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hw/motion_layer.h"
+#include "hw/stepper_axis.h"
+#include "render/scene.h"
+
+namespace loupe::hw {
+
+// Standard deviations of the seeded differences between the world as made and the nominal.
+struct TruthDeviations {
+  double camera_position_mm = 0.02;
+  double camera_rotation_deg = 0.1;
+  double focal_length_rel = 0.003;     // fx, fy (pinhole) or px_per_mm (telecentric), relative
+  double principal_point_px = 3.0;
+  double part_position_mm = 0.005;
+  double part_rotation_deg = 0.05;
+  double part_scale_rel = 0.0005;      // manufacturing: isotropic scale of each part
+  double axis_misalignment_deg = 0.05;
+  double axis_scale_rel = 0.001;
+};
+
+struct AxisConfig {
+  StepperAxisOptions drive;         // name, kind, resolution, speed, lag, backlash, travel
+  AxisLimits limits;                // the motion layer's soft limits, max step, max speed
+  Eigen::Vector3d direction{1, 0, 0};  // unit, world frame: translation direction or rotation axis
+  Eigen::Vector3d pivot_mm{0, 0, 0};   // a point on a rotation axis (world, at the initial pose)
+};
+
+struct StageConfig {
+  std::string name;
+  std::vector<std::string> carries_models;
+  std::vector<std::string> carries_cameras;
+  std::vector<AxisConfig> axes;  // applied in order: the first is the outermost
+};
+
+struct CameraImagingConfig {
+  std::string camera;
+  nlohmann::json imaging;  // parsed by the image-formation stage (key paths kept for errors)
+  std::string key_path;    // "cameras[1].imaging"
+};
+
+struct BenchConfig {
+  std::filesystem::path file;
+  std::string name;
+  Scene nominal;
+  std::uint64_t seed = 1;
+  TruthDeviations truth;
+  std::vector<StageConfig> stages;
+  std::vector<CameraImagingConfig> cameras;
+};
+
+// Reads and checks a bench file; errors name the file and the key path. Axis and camera names
+// must be unique and every stage must carry models and cameras the scene has.
+BenchConfig load_bench_config(const std::filesystem::path& file);
+
+}  // namespace loupe::hw

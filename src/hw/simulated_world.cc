@@ -1,0 +1,199 @@
+#include "hw/simulated_world.h"
+
+#include <algorithm>
+#include <random>
+
+#include "core/error.h"
+#include "core/units.h"
+
+namespace loupe::hw {
+namespace {
+
+// A random rotation of about `sigma_rad` (each axis-angle component N(0, sigma)).
+Eigen::Matrix3d small_rotation(std::mt19937_64& rng, double sigma_rad) {
+  std::normal_distribution<double> n(0.0, sigma_rad);
+  const Eigen::Vector3d w(n(rng), n(rng), n(rng));
+  if (w.norm() == 0) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(w.norm(), w.normalized()).matrix();
+}
+
+Eigen::Vector3d small_offset(std::mt19937_64& rng, double sigma) {
+  std::normal_distribution<double> n(0.0, sigma);
+  return {n(rng), n(rng), n(rng)};
+}
+
+std::shared_ptr<const Model> scaled_copy(const Model& model, double scale) {
+  Model m = model;
+  for (auto& part : m.parts) {
+    for (auto& p : part.positions) p *= static_cast<float>(scale);
+  }
+  for (auto& d : m.datums) {
+    d.point *= scale;
+    if (d.kind == Datum::Kind::kSegment) d.other *= scale;
+  }
+  return std::make_shared<const Model>(std::move(m));
+}
+
+Eigen::Matrix4d to_matrix(const Eigen::Isometry3d& t) { return t.matrix(); }
+
+nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < m.rows(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+SimulatedWorld::SimulatedWorld(const BenchConfig& config) : config_(config) {
+  std::mt19937_64 rng(config_.seed);
+  const TruthDeviations& d = config_.truth;
+  std::normal_distribution<double> unit(0.0, 1.0);
+
+  // Parts as made: scaled about their own origin, placed slightly off.
+  truth_initial_ = config_.nominal;
+  for (auto& sm : truth_initial_.models) {
+    const double scale = 1.0 + d.part_scale_rel * unit(rng);
+    part_scales_.push_back(scale);
+    sm.model = scaled_copy(*sm.model, scale);
+    const Eigen::Isometry3d error = Eigen::Translation3d(small_offset(rng, d.part_position_mm)) *
+                                    Eigen::Isometry3d(small_rotation(rng, deg_to_rad(d.part_rotation_deg)));
+    sm.world_from_model = sm.world_from_model * error;
+  }
+  // Cameras as mounted and as their optics really are.
+  for (auto& cam : truth_initial_.cameras) {
+    const Eigen::Isometry3d error = Eigen::Translation3d(small_offset(rng, d.camera_position_mm)) *
+                                    Eigen::Isometry3d(small_rotation(rng, deg_to_rad(d.camera_rotation_deg)));
+    cam.cam_from_world = error * cam.cam_from_world;
+    const double fx_scale = 1.0 + d.focal_length_rel * unit(rng);
+    const double fy_scale = fx_scale * (1.0 + 0.1 * d.focal_length_rel * unit(rng));
+    const double du = d.principal_point_px * unit(rng), dv = d.principal_point_px * unit(rng);
+    if (cam.is_pinhole()) {
+      auto in = cam.pinhole();
+      in.fx *= fx_scale;
+      in.fy *= fy_scale;
+      in.cx += du;
+      in.cy += dv;
+      cam.intrinsics = in;
+    } else {
+      auto in = cam.telecentric();
+      in.sx *= fx_scale;
+      in.sy *= fy_scale;
+      in.cx += du;
+      in.cy += dv;
+      cam.intrinsics = in;
+    }
+  }
+  // Stages: drives with scale errors, axes slightly misaligned.
+  for (const StageConfig& sc : config_.stages) {
+    TrueStage stage{&sc, {}};
+    for (const AxisConfig& ac : sc.axes) {
+      StepperAxisOptions drive = ac.drive;
+      drive.scale_error = d.axis_scale_rel * unit(rng);
+      auto axis = std::make_shared<StepperAxis>(drive);
+      const Eigen::Vector3d direction =
+          (small_rotation(rng, deg_to_rad(d.axis_misalignment_deg)) * ac.direction).normalized();
+      stage.axes.push_back({axis, direction, ac.pivot_mm});
+      motion_.add_axis(axis, ac.limits);
+    }
+    stages_.push_back(std::move(stage));
+  }
+}
+
+void SimulatedWorld::advance(double dt_s) {
+  clock_.advance(dt_s);
+  for (auto& stage : stages_) {
+    for (auto& axis : stage.axes) axis.drive->advance(dt_s);
+  }
+  motion_.poll();
+}
+
+double SimulatedWorld::settle(double max_s, double step_s) {
+  double t = 0;
+  while (motion_.any_moving() && t < max_s) {
+    advance(step_s);
+    t += step_s;
+  }
+  return t;
+}
+
+Eigen::Isometry3d SimulatedWorld::stage_motion(const std::string& name, bool is_camera) const {
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  for (const TrueStage& stage : stages_) {
+    const auto& list = is_camera ? stage.config->carries_cameras : stage.config->carries_models;
+    if (std::find(list.begin(), list.end(), name) == list.end()) continue;
+    for (const TrueAxis& axis : stage.axes) {
+      const double travel = axis.drive->true_position() - axis.drive->options().initial_position;
+      Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+      if (axis.drive->kind() == AxisKind::kTranslation) {
+        t.translation() = travel * axis.direction;
+      } else {
+        t = Eigen::Translation3d(axis.pivot_mm) * Eigen::AngleAxisd(travel, axis.direction) *
+            Eigen::Translation3d(-axis.pivot_mm);
+      }
+      motion = motion * t;
+    }
+  }
+  return motion;
+}
+
+Scene SimulatedWorld::true_scene() const {
+  Scene scene = truth_initial_;
+  for (auto& sm : scene.models) sm.world_from_model = stage_motion(sm.name, false) * sm.world_from_model;
+  for (auto& cam : scene.cameras) {
+    const Eigen::Isometry3d world_from_cam = stage_motion(cam.name, true) * cam.cam_from_world.inverse();
+    cam.cam_from_world = world_from_cam.inverse();
+  }
+  return scene;
+}
+
+Camera SimulatedWorld::true_camera(const std::string& name) const {
+  return true_scene().camera(name);
+}
+
+nlohmann::json SimulatedWorld::truth_json() const {
+  const Scene scene = true_scene();
+  nlohmann::json j;
+  j["time_s"] = clock_.now_s();
+  j["seed"] = config_.seed;
+  for (std::size_t i = 0; i < scene.models.size(); ++i) {
+    const auto& sm = scene.models[i];
+    j["models"][sm.name] = {{"world_from_model", matrix_json(to_matrix(sm.world_from_model))},
+                            {"scale", part_scales_[i]}};
+  }
+  for (const auto& cam : scene.cameras) {
+    nlohmann::json c;
+    c["cam_from_world"] = matrix_json(to_matrix(cam.cam_from_world));
+    c["width"] = cam.width;
+    c["height"] = cam.height;
+    if (cam.is_pinhole()) {
+      c["model"] = "pinhole";
+      c["K"] = matrix_json(cam.pinhole().K());
+      c["distortion"] = cam.pinhole().distortion;
+    } else {
+      c["model"] = "telecentric";
+      c["px_per_mm"] = {cam.telecentric().sx, cam.telecentric().sy};
+      c["principal_point"] = {cam.telecentric().cx, cam.telecentric().cy};
+    }
+    j["cameras"][cam.name] = c;
+  }
+  for (const TrueStage& stage : stages_) {
+    for (const TrueAxis& axis : stage.axes) {
+      const bool rot = axis.drive->kind() == AxisKind::kRotation;
+      const AxisStatus s = axis.drive->status();
+      j["axes"][axis.drive->name()] = {
+          {"stage", stage.config->name},
+          {rot ? "true_position_deg" : "true_position_mm",
+           rot ? rad_to_deg(axis.drive->true_position()) : axis.drive->true_position()},
+          {rot ? "encoder_deg" : "encoder_mm", rot ? rad_to_deg(s.position) : s.position},
+          {"direction", {axis.direction.x(), axis.direction.y(), axis.direction.z()}},
+          {"scale_error", axis.drive->options().scale_error}};
+    }
+  }
+  return j;
+}
+
+}  // namespace loupe::hw

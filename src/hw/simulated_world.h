@@ -1,0 +1,66 @@
+#pragma once
+// The simulated bench's world: the parts and cameras as they really are (seeded departures from
+// the nominal: part scale and placement, camera intrinsics and poses, stage axis directions and
+// scales), the stepper-driven stages that carry them, and the simulated clock. Only commanded and
+// encoder positions leave it through the motion layer; true_scene() and truth_json() are the
+// separate truth API for tests and reports.
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "hw/bench_config.h"
+#include "hw/motion_layer.h"
+#include "hw/sim_clock.h"
+#include "hw/stepper_axis.h"
+#include "render/scene.h"
+
+namespace loupe::hw {
+
+class SimulatedWorld {
+ public:
+  explicit SimulatedWorld(const BenchConfig& config);
+
+  MotionLayer& motion() { return motion_; }
+  const MotionLayer& motion() const { return motion_; }
+  const SimClock& clock() const { return clock_; }
+
+  // Advances the simulated time, moving every axis.
+  void advance(double dt_s);
+  // Advances in small steps until no axis moves (or max_s passes); returns the time taken.
+  double settle(double max_s = 60.0, double step_s = 0.005);
+
+  // The nominal scene (what loupe is told) and the true one at the current stage positions.
+  const Scene& nominal_scene() const { return config_.nominal; }
+  Scene true_scene() const;
+  // The true camera (intrinsics and pose) now; throws naming a camera the bench has not got.
+  Camera true_camera(const std::string& name) const;
+
+  // Everything true: camera intrinsics and poses, part poses and scales, axis positions and
+  // directions, the clock.
+  nlohmann::json truth_json() const;
+
+  const BenchConfig& config() const { return config_; }
+
+ private:
+  struct TrueAxis {
+    std::shared_ptr<StepperAxis> drive;
+    Eigen::Vector3d direction;  // misaligned
+    Eigen::Vector3d pivot_mm;
+  };
+  struct TrueStage {
+    const StageConfig* config;
+    std::vector<TrueAxis> axes;
+  };
+  // World motion of the stages carrying `model` (or camera) since the initial pose.
+  Eigen::Isometry3d stage_motion(const std::string& name, bool is_camera) const;
+
+  BenchConfig config_;
+  Scene truth_initial_;  // true parts (scaled copies) and cameras at the initial stage positions
+  std::vector<double> part_scales_;
+  std::vector<TrueStage> stages_;
+  MotionLayer motion_;
+  SimClock clock_;
+};
+
+}  // namespace loupe::hw

@@ -1,0 +1,122 @@
+#include "hw/simulated_world.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+
+#include "core/units.h"
+
+namespace loupe::hw {
+namespace {
+
+std::filesystem::path bench_file(const std::string& name) {
+  const char* dir = std::getenv("LOUPE_SOURCE_DIR");
+  return std::filesystem::path(dir != nullptr ? dir : ".") / "assets/benches" / name;
+}
+
+TEST(SimulatedWorld, TruthDepartsFromTheNominalByAboutTheConfiguredAmounts) {
+  const BenchConfig config = load_bench_config(bench_file("paper002.json"));
+  const SimulatedWorld world(config);
+  const Scene truth = world.true_scene();
+  for (const auto& nominal : config.nominal.cameras) {
+    const Camera& real = truth.camera(nominal.name);
+    const Eigen::Isometry3d diff = real.cam_from_world * nominal.cam_from_world.inverse();
+    const double angle_deg = rad_to_deg(Eigen::AngleAxisd(diff.linear()).angle());
+    EXPECT_GT(angle_deg, 1e-4) << nominal.name;  // not the nominal
+    EXPECT_LT(angle_deg, 0.6) << nominal.name;   // about 0.1 deg per axis, not more than 6 sigma
+    const double rel = real.pinhole().fx / nominal.pinhole().fx - 1;
+    EXPECT_NE(rel, 0.0);
+    EXPECT_LT(std::abs(rel), 0.02);
+  }
+  for (std::size_t i = 0; i < truth.models.size(); ++i) {
+    const Eigen::Vector3d offset =
+        truth.models[i].world_from_model.translation() - config.nominal.models[i].world_from_model.translation();
+    EXPECT_GT(offset.norm(), 0.0);
+    EXPECT_LT(offset.norm(), 0.05);
+  }
+}
+
+TEST(SimulatedWorld, SameSeedSameWorldOtherSeedAnother) {
+  BenchConfig config = load_bench_config(bench_file("paper002.json"));
+  const auto a = SimulatedWorld(config).truth_json();
+  const auto b = SimulatedWorld(config).truth_json();
+  EXPECT_EQ(a, b);
+  config.seed = 2;
+  EXPECT_NE(SimulatedWorld(config).truth_json(), a);
+}
+
+TEST(SimulatedWorld, AStageMoveCarriesItsPartsAndCameraByTheTrueTravel) {
+  const BenchConfig config = load_bench_config(bench_file("paper002.json"));
+  SimulatedWorld world(config);
+  const Scene before = world.true_scene();
+  world.motion().move_by("cx", um_to_mm(150));
+  const double t = world.settle();
+  EXPECT_GT(t, 0.15);  // 150 um at 1 mm/s takes simulated time
+  EXPECT_DOUBLE_EQ(world.motion().status("cx").position, 0.150);  // the encoder says 150 um
+  const Scene after = world.true_scene();
+  const Eigen::Vector3d moved = after.model("peg").world_from_model.translation() -
+                                before.model("peg").world_from_model.translation();
+  // The true travel: 150 um minus half the 2 um backlash, times (1 + scale error), along a
+  // slightly misaligned X.
+  EXPECT_NEAR(moved.norm(), 0.149, 0.001);
+  EXPECT_GT(moved.x(), 0.99 * moved.norm());
+  EXPECT_NE(moved.norm(), 0.150);
+  // The eye-in-hand camera rides along; the rod does not.
+  const Eigen::Vector3d cam_moved = after.camera("CCD-3").cam_from_world.inverse().translation() -
+                                    before.camera("CCD-3").cam_from_world.inverse().translation();
+  EXPECT_NEAR((cam_moved - moved).norm(), 0.0, 1e-12);
+  EXPECT_EQ(after.model("rod").world_from_model.matrix(), before.model("rod").world_from_model.matrix());
+}
+
+TEST(SimulatedWorld, RotationPlatformTurnsAboutItsPivot) {
+  const BenchConfig config = load_bench_config(bench_file("paper000.json"));
+  SimulatedWorld world(config);
+  const Scene before = world.true_scene();
+  world.motion().move_by("rx", deg_to_rad(1.0));
+  world.settle();
+  const Scene after = world.true_scene();
+  const Eigen::Matrix3d turn = after.model("B").world_from_model.linear() *
+                               before.model("B").world_from_model.linear().transpose();
+  EXPECT_NEAR(rad_to_deg(Eigen::AngleAxisd(turn).angle()), 1.0, 0.01);
+  // A 3 deg step is beyond the 2 deg per command the motion layer allows.
+  EXPECT_THROW(world.motion().move_by("rz", deg_to_rad(3.0)), MotionRefused);
+}
+
+TEST(SimulatedWorld, FocusDriveMovesItsCameraAlongTheOpticalAxis) {
+  const BenchConfig config = load_bench_config(bench_file("paper000.json"));
+  SimulatedWorld world(config);
+  const Camera before = world.true_camera("C1");
+  world.motion().move_by("f1", 0.5);
+  world.settle();
+  const Camera after = world.true_camera("C1");
+  const Eigen::Vector3d shift = after.cam_from_world.inverse().translation() - before.cam_from_world.inverse().translation();
+  const Eigen::Vector3d axis = before.cam_from_world.inverse().linear().col(2);
+  EXPECT_NEAR(shift.norm(), 0.5, 0.005);
+  EXPECT_GT(std::abs(shift.normalized().dot(axis)), 0.9999);
+}
+
+TEST(BenchConfig, ErrorsNameTheKey) {
+  const auto dir = std::filesystem::temp_directory_path() / ("loupe_bench_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ifstream in(bench_file("paper002.json"));
+  nlohmann::json j = nlohmann::json::parse(in);
+  j["scene"] = bench_file("../scenes/paper002.json").lexically_normal().string();
+  j["stages"][1]["axes"][0]["resolution_um"] = "fine";
+  std::ofstream(dir / "bad.json") << j.dump();
+  try {
+    load_bench_config(dir / "bad.json");
+    FAIL() << "accepted a bad resolution";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("stages[1].axes[0].resolution_um: expected a number"));
+  }
+  j["stages"][1]["axes"][0]["resolution_um"] = 1;
+  j["stages"][1]["carries_models"][0] = "nothing";
+  std::ofstream(dir / "bad.json") << j.dump();
+  EXPECT_THROW(load_bench_config(dir / "bad.json"), Error);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace loupe::hw
