@@ -174,6 +174,9 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
       c.cameras.push_back(ic);
     }
   }
+  if (auto contacts = root.find("contacts")) {
+    for (const JsonNode& x : contacts->items()) c.contacts.push_back(contact_rule_from_json(x, c.nominal));
+  }
   return c;
 }
 

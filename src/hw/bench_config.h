@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "hw/contact.h"
 #include "hw/motion_layer.h"
 #include "hw/stepper_axis.h"
 #include "render/scene.h"
@@ -56,6 +57,7 @@ struct BenchConfig {
   TruthDeviations truth;
   std::vector<StageConfig> stages;
   std::vector<CameraImagingConfig> cameras;
+  std::vector<ContactRule> contacts;
 };
 
 // Reads and checks a bench file; errors name the file and the key path. Axis and camera names

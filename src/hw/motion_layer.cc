@@ -101,7 +101,8 @@ void MotionLayer::emergency_stop(const std::string& reason) {
 }
 
 void MotionLayer::report_fault(const std::string& reason) {
-  for (const auto& name : order_) axes_[name].axis->stop();
+  // A fault stops everything where it is, as the emergency stop does.
+  for (const auto& name : order_) axes_[name].axis->emergency_stop();
   if (!fault_) fault_ = reason;
   LOUPE_LOG(kWarn, "motion layer: fault: " << reason);
 }

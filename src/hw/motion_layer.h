@@ -45,7 +45,8 @@ class MotionLayer {
 
   // Stops every axis at once and latches a fault with the reason.
   void emergency_stop(const std::string& reason);
-  // Latches a fault reported from outside the axes (a contact on the simulated bench, say).
+  // Stops every axis at once and latches a fault reported from outside the axes (a contact on
+  // the simulated bench, say).
   void report_fault(const std::string& reason);
   // Looks at every axis's status and latches a fault if one reports a fault or a limit switch.
   void poll();

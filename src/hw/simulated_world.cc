@@ -104,9 +104,26 @@ SimulatedWorld::SimulatedWorld(const BenchConfig& config) : config_(config) {
 }
 
 void SimulatedWorld::advance(double dt_s) {
-  clock_.advance(dt_s);
-  for (auto& stage : stages_) {
-    for (auto& axis : stage.axes) axis.drive->advance(dt_s);
+  if (!(dt_s >= 0)) throw Error("simulated world: negative time step");
+  // 1 ms steps: at the stages' 1 mm/s a contact is caught within 1 um of travel.
+  constexpr double kStep = 0.001;
+  while (dt_s > 0) {
+    const double h = std::min(dt_s, kStep);
+    dt_s -= h;
+    clock_.advance(h);
+    bool moving = false;
+    for (auto& stage : stages_) {
+      for (auto& axis : stage.axes) {
+        moving = moving || axis.drive->status().moving;
+        axis.drive->advance(h);
+      }
+    }
+    if (moving && !config_.contacts.empty() && !contact_) {
+      if (auto c = find_contact(config_.contacts, true_scene())) {
+        contact_ = c;
+        motion_.report_fault("contact: " + *c);
+      }
+    }
   }
   motion_.poll();
 }

@@ -6,6 +6,7 @@
 // separate truth API for tests and reports.
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,8 +26,13 @@ class SimulatedWorld {
   const MotionLayer& motion() const { return motion_; }
   const SimClock& clock() const { return clock_; }
 
-  // Advances the simulated time, moving every axis.
+  // Advances the simulated time, moving every axis, in steps of at most 1 ms. After each step the
+  // contact rules are checked: a contact stops every axis where it happened and latches a fault
+  // in the motion layer ("contact: ...").
   void advance(double dt_s);
+  // The contact that stopped the stages, if any (cleared by clear_contact()).
+  const std::optional<std::string>& contact() const { return contact_; }
+  void clear_contact() { contact_.reset(); }
   // Advances in small steps until no axis moves (or max_s passes); returns the time taken.
   double settle(double max_s = 60.0, double step_s = 0.005);
 
@@ -61,6 +67,7 @@ class SimulatedWorld {
   std::vector<TrueStage> stages_;
   MotionLayer motion_;
   SimClock clock_;
+  std::optional<std::string> contact_;
 };
 
 }  // namespace loupe::hw
