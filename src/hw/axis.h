@@ -1,7 +1,7 @@
 #pragma once
 // One motion axis (a translation in mm or a rotation in rad). Commands are non-blocking: the
 // axis moves while the caller steps its clock (simulated) or polls (real). Every command of loupe
-// reaches an axis through the motion layer (motion_guard.h), never directly.
+// reaches an axis through the motion layer (motion_layer.h), never directly.
 #include <string>
 
 #include "core/error.h"
