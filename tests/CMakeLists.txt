@@ -27,6 +27,7 @@ loupe_add_test_dir(core core loupe_core)
 loupe_add_test_dir(render render loupe_render)
 loupe_add_test_dir(render/gl gl loupe_render)
 loupe_add_test_dir(hw hw loupe_hw)
+loupe_add_test_dir(hw/gl gl loupe_hw)
 loupe_add_test_dir(tools tools loupe_render)
 # The model generator's builders, checked in memory (tools/make_models).
 target_link_libraries(loupe_tools_tests PRIVATE loupe_model_builders)
@@ -37,6 +38,7 @@ target_compile_definitions(loupe_tools_tests PRIVATE
 loupe_add_test_dir(app gl loupe_render)
 if(TARGET loupe_app_tests)
   add_dependencies(loupe_app_tests loupe)
+  target_link_libraries(loupe_app_tests PRIVATE loupe_hw)
   target_compile_definitions(loupe_app_tests PRIVATE LOUPE_EXE="$<TARGET_FILE:loupe>"
     LOUPE_SOURCE_DIR_FALLBACK="${PROJECT_SOURCE_DIR}")
 endif()

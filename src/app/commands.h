@@ -10,6 +10,9 @@ void add_render_command(CLI::App& app);
 void add_session_command(CLI::App& app);
 void add_view_command(CLI::App& app);
 void add_model_info_command(CLI::App& app);
+void add_stage_command(CLI::App& app);
+void add_camera_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 
 // The repository's assets/ folder: $LOUPE_ASSET_DIR if set, else the one this binary was built
 // from. Used only for defaults; every path can be given on the command line.

@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
   loupe::app::add_render_command(app);
   loupe::app::add_view_command(app);
   loupe::app::add_model_info_command(app);
+  loupe::app::add_stage_command(app);
+  loupe::app::add_camera_command(app);
+  loupe::app::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -39,6 +39,7 @@ void MotionLayer::add_axis(std::shared_ptr<Axis> axis, const AxisLimits& limits)
 bool MotionLayer::has_axis(const std::string& name) const { return axes_.count(name) != 0; }
 std::vector<std::string> MotionLayer::axis_names() const { return order_; }
 const AxisLimits& MotionLayer::limits(const std::string& name) const { return entry(name).limits; }
+AxisKind MotionLayer::kind(const std::string& name) const { return entry(name).axis->kind(); }
 
 MotionLayer::Entry& MotionLayer::entry(const std::string& name) {
   auto it = axes_.find(name);

@@ -36,6 +36,7 @@ class MotionLayer {
   bool has_axis(const std::string& name) const;
   std::vector<std::string> axis_names() const;
   const AxisLimits& limits(const std::string& name) const;
+  AxisKind kind(const std::string& name) const;
 
   // Absolute and relative moves; throw MotionRefused with the reason when refused.
   void move_to(const std::string& axis, double position);

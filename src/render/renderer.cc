@@ -97,6 +97,35 @@ class GlStateGuard {
 
 }  // namespace
 
+void repair_depth_outliers(cv::Mat& depth_mm, double near_mm, double far_mm) {
+  // Background is 0; a covered pixel outside [near, far] cannot be a visible surface.
+  cv::Mat in_range, covered, bad;
+  cv::inRange(depth_mm, near_mm, far_mm, in_range);
+  cv::compare(depth_mm, 0.0, covered, cv::CMP_NE);
+  bad = covered & ~in_range;
+  if (cv::countNonZero(bad) == 0) return;
+  std::vector<cv::Point> where;
+  cv::findNonZero(bad, where);
+  for (const cv::Point& p : where) {
+    std::vector<float> good;
+    for (int dv = -1; dv <= 1; ++dv) {
+      for (int du = -1; du <= 1; ++du) {
+        const cv::Point q(p.x + du, p.y + dv);
+        if (q.x < 0 || q.y < 0 || q.x >= depth_mm.cols || q.y >= depth_mm.rows) continue;
+        if (in_range.at<std::uint8_t>(q) != 0 && covered.at<std::uint8_t>(q) != 0) {
+          good.push_back(depth_mm.at<float>(q));
+        }
+      }
+    }
+    float value = static_cast<float>(std::clamp(static_cast<double>(depth_mm.at<float>(p)), near_mm, far_mm));
+    if (!good.empty()) {
+      std::nth_element(good.begin(), good.begin() + good.size() / 2, good.end());
+      value = good[good.size() / 2];
+    }
+    depth_mm.at<float>(p) = value;
+  }
+}
+
 struct Renderer::Impl {
   GlContext* context = nullptr;
   std::unique_ptr<GlProgram> mesh_program;
@@ -368,6 +397,7 @@ void Renderer::render_into(const Scene& scene, const Camera& camera, const Rende
   }
   if (request.depth) {
     impl_->read(geo, GL_COLOR_ATTACHMENT1, GL_RED, GL_FLOAT, CV_32FC1, camera, result.depth_mm);
+    repair_depth_outliers(result.depth_mm, camera.near_mm, camera.far_mm);
   } else {
     result.depth_mm.release();
   }

@@ -34,6 +34,12 @@ struct RenderResult {
   std::vector<std::string> part_names;  // part_names[id] = "model/part"
 };
 
+// A triangle seen exactly edge-on (a vertical wall under a telecentric top camera) can give a
+// pixel on its silhouette a depth extrapolated far outside the triangle: the rasteriser snaps
+// vertices to sub-pixel steps, the interpolation does not. Such values (outside [near, far])
+// are replaced by the median of their valid neighbours. Used by Renderer on every depth read.
+void repair_depth_outliers(cv::Mat& depth_mm, double near_mm, double far_mm);
+
 class Renderer {
  public:
   // Compiles the shaders on `context`, which must outlive the renderer and be current whenever

@@ -166,7 +166,9 @@ TEST_F(Cli, MissingContextIsAClearError) {
   // Where no GPU driver offers an EGL device, asking for one must fail with a reason.
   const CommandResult r = run("render --scene " + scene002() + " --camera CCD-1 --out " + (dir_ / "c.png").string() +
                     " --egl-platform device");
-  if (r.exit_code != 0) EXPECT_THAT(r.output, HasSubstr("no OpenGL context"));
+  if (r.exit_code != 0) {
+    EXPECT_THAT(r.output, HasSubstr("no OpenGL context"));
+  }
   const CommandResult no_display = run("view --scene " + scene002() + " --camera CCD-1 --frames 1", "env -u DISPLAY -u WAYLAND_DISPLAY");
   EXPECT_EQ(no_display.exit_code, 1);
   EXPECT_THAT(no_display.output, HasSubstr("no OpenGL window"));

@@ -17,7 +17,7 @@ using ::testing::HasSubstr;
 
 std::filesystem::path bench_file(const std::string& name) {
   const char* dir = std::getenv("LOUPE_SOURCE_DIR");
-  return std::filesystem::path(dir != nullptr ? dir : ".") / "assets/benches" / name;
+  return std::filesystem::absolute(std::filesystem::path(dir != nullptr ? dir : ".") / "assets/benches" / name);
 }
 
 const PegInHoleRule& peg_rule(const BenchConfig& c) { return std::get<PegInHoleRule>(c.contacts.at(0)); }

@@ -13,7 +13,7 @@ namespace {
 
 std::filesystem::path bench_file(const std::string& name) {
   const char* dir = std::getenv("LOUPE_SOURCE_DIR");
-  return std::filesystem::path(dir != nullptr ? dir : ".") / "assets/benches" / name;
+  return std::filesystem::absolute(std::filesystem::path(dir != nullptr ? dir : ".") / "assets/benches" / name);
 }
 
 TEST(SimulatedWorld, TruthDepartsFromTheNominalByAboutTheConfiguredAmounts) {

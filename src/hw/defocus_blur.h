@@ -1,0 +1,39 @@
+#pragma once
+// Depth-of-field blur of a grey radiance image with a per-pixel circle of confusion.
+//
+// Method (layered, after Kraus & Strengert's pyramidal DoF): the signed CoC (negative in front of
+// the focal plane, positive behind it; monotonic in depth) is quantised into levels whose blur
+// sigmas grow geometrically; every part pixel belongs to the two levels around its CoC with tent
+// weights, so the blur varies smoothly. The layers are composited back to front over the (uniform)
+// background: layer k's premultiplied radiance and coverage are blurred with its Gaussian and laid
+// over what lies behind. Pixels of nearer layers count as layer k continued behind them (its
+// radiance extrapolated by normalised convolution, fading out beyond the reach of the widest
+// blur in front of it), so a surface cut into two layers has no seam and a sharp part in front of a blurred one does not bleed into
+// it, while a blurred part in front spreads over its sharp surroundings as a real lens does.
+// Large kernels run on an image reduced by powers of two, and every layer only within its
+// bounding box, which keeps a 5 Mpx frame at tens of milliseconds.
+//
+// The kernel is a Gaussian with sigma = CoC diameter / 4 (the second moment of the uniform disc
+// of geometric optics), combined in quadrature with the in-focus PSF sigma (diffraction).
+#include <opencv2/core.hpp>
+
+namespace loupe::hw {
+
+struct DefocusBlurOptions {
+  double in_focus_sigma_px = 0.0;  // PSF at best focus (diffraction, aberrations)
+  double level_ratio = 1.5;        // successive level sigmas grow by at least this factor ...
+  double level_step_px = 0.5;      // ... and at least this much
+  double min_sigma_px = 0.25;      // below this a level is left unblurred
+  void check() const;
+};
+
+// radiance: CV_32FC1; signed_coc_px: CV_32FC1 CoC diameters in pixels (sign: behind the focal
+// plane positive), read only where part_mask (CV_8UC1) is non-zero; elsewhere the image shows a
+// uniform background of radiance `background`. Returns the blurred CV_32FC1 radiance.
+cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const cv::Mat& part_mask,
+                     float background, const DefocusBlurOptions& options);
+
+// Gaussian sigma (px) of the blur a pixel of CoC diameter `coc_px` gets.
+double defocus_sigma_px(double coc_px, double in_focus_sigma_px);
+
+}  // namespace loupe::hw

@@ -1,0 +1,51 @@
+#include "hw/simulated_bench.h"
+
+#include "core/error.h"
+#include "core/json_reader.h"
+#include "render/egl_context.h"
+
+namespace loupe::hw {
+
+SimulatedBench::SimulatedBench(const BenchConfig& config, GlContext* context) : world_(config) {
+  if (context == nullptr) {
+    own_context_ = EglContext::create();
+    context = own_context_.get();
+  }
+  renderer_ = std::make_unique<Renderer>(*context);
+  for (const Camera& cam : config.nominal.cameras) {
+    ImagingOptions options;
+    for (const CameraImagingConfig& ic : config.cameras) {
+      if (ic.camera == cam.name && !ic.imaging.is_null()) {
+        options = imaging_options_from_json(JsonNode(ic.imaging, config.file.string(), ic.key_path));
+      }
+    }
+    cameras_[cam.name] = std::make_unique<SimulatedCamera>(cam.name, world_, *renderer_, options);
+    camera_order_.push_back(cam.name);
+  }
+}
+
+SimulatedBench::~SimulatedBench() {
+  cameras_.clear();
+  renderer_.reset();  // before its context
+}
+
+CameraDevice& SimulatedBench::camera(const std::string& name) {
+  auto it = cameras_.find(name);
+  if (it == cameras_.end()) {
+    std::string list;
+    for (const auto& n : camera_order_) list += (list.empty() ? "" : ", ") + n;
+    throw Error("the bench has no camera '" + name + "' (cameras: " + list + ")");
+  }
+  return *it->second;
+}
+
+std::vector<std::string> SimulatedBench::camera_names() const { return camera_order_; }
+
+nlohmann::json SimulatedBench::frame_truth(const std::string& camera, const Frame& frame) const {
+  nlohmann::json j = world_.truth_json();
+  j["frame"] = {{"camera", camera}, {"frame_id", frame.frame_id}, {"timestamp_s", frame.timestamp_s}};
+  if (world_.contact()) j["contact"] = *world_.contact();
+  return j;
+}
+
+}  // namespace loupe::hw

@@ -1,0 +1,43 @@
+#pragma once
+// The simulated bench, the default when no hardware is configured: the simulated world (true
+// parts, cameras, stages, contacts, clock), its motion layer, and its cameras rendering with one
+// headless OpenGL context. What a procedure may use: motion(), camera(), advance()/settle().
+// What tests and reports may use as well: world() (the truth API) and truth_json().
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hw/bench_config.h"
+#include "hw/simulated_camera.h"
+#include "hw/simulated_world.h"
+#include "render/gl_context.h"
+#include "render/renderer.h"
+
+namespace loupe::hw {
+
+class SimulatedBench {
+ public:
+  // Without a context, the bench makes a headless EGL one (throws loupe::Error if there is none).
+  explicit SimulatedBench(const BenchConfig& config, GlContext* context = nullptr);
+  ~SimulatedBench();
+
+  MotionLayer& motion() { return world_.motion(); }
+  CameraDevice& camera(const std::string& name);
+  std::vector<std::string> camera_names() const;
+  void advance(double dt_s) { world_.advance(dt_s); }
+  double settle(double max_s = 60.0) { return world_.settle(max_s); }
+
+  const SimulatedWorld& world() const { return world_; }
+  // The world's truth with what a frame of `camera` was taken with (its id and time).
+  nlohmann::json frame_truth(const std::string& camera, const Frame& frame) const;
+
+ private:
+  SimulatedWorld world_;
+  std::unique_ptr<GlContext> own_context_;
+  std::unique_ptr<Renderer> renderer_;
+  std::map<std::string, std::unique_ptr<SimulatedCamera>> cameras_;
+  std::vector<std::string> camera_order_;
+};
+
+}  // namespace loupe::hw
