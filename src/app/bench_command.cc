@@ -1,6 +1,7 @@
-// `loupe bench`: the simulated bench from a bench config: snapshots of its cameras with the truth
-// beside them, stage moves through the motion layer, and the stages' status. Each run starts the
-// bench from its configured initial state (the simulated bench keeps no state between runs).
+// `loupe bench`: a bench from its file (the simulated one unless the file names hardware):
+// snapshots of its cameras (with the truth beside them on the simulated bench), stage moves
+// through the motion layer, and the stages' status. The simulated bench starts every run from its
+// configured initial state: it keeps no state between runs.
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -18,6 +19,7 @@ struct BenchArgs {
   std::string config;
   std::string camera, out, truth_out;
   std::string axis, by;
+  bool simulate = false;
 };
 
 // Positions in the units the keys name: mm for translations, degrees for rotations.
@@ -41,6 +43,7 @@ void add_bench_command(CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "The simulated bench: snapshots, stage moves, status");
   cmd->add_option("--config", a->config, "Bench file (assets/benches/paper000.json or paper002.json)")->required();
+  cmd->add_flag("--simulate", a->simulate, "Use the simulated bench even where the file names hardware");
   cmd->require_subcommand(1);
 
   CLI::App* snap = cmd->add_subcommand("snapshot", "Grab one frame of a camera, with the truth beside it");
@@ -48,13 +51,16 @@ void add_bench_command(CLI::App& app) {
   snap->add_option("--out", a->out, "Image file (8-bit PNG)")->required();
   snap->add_option("--truth-out", a->truth_out, "The truth of the frame (JSON)");
   snap->callback([a] {
-    hw::SimulatedBench bench(hw::load_bench_config(a->config));
-    hw::CameraDevice& camera = bench.camera(a->camera);
-    const hw::Frame frame = camera.grab();
+    const auto bench = hw::open_bench(hw::load_bench_config(a->config), a->simulate);
+    const auto* sim = dynamic_cast<const hw::SimulatedBench*>(bench.get());
+    if (!a->truth_out.empty() && sim == nullptr) {
+      throw Error("--truth-out: only the simulated bench knows the truth");
+    }
+    const hw::Frame frame = bench->camera(a->camera).grab();
     write_image_atomically(a->out, frame.image);
     std::cout << a->out << '\n';
     if (!a->truth_out.empty()) {
-      write_file_atomically(a->truth_out, bench.frame_truth(a->camera, frame).dump(1) + "\n");
+      write_file_atomically(a->truth_out, sim->frame_truth(a->camera, frame).dump(1) + "\n");
       std::cout << a->truth_out << '\n';
     }
   });
@@ -63,20 +69,25 @@ void add_bench_command(CLI::App& app) {
   move->add_option("--axis", a->axis, "Axis name")->required();
   move->add_option("--by", a->by, "Relative move with its unit: 150um, 0.2mm, 0.5deg, 0.01rad")->required();
   move->callback([a] {
-    hw::SimulatedWorld world(hw::load_bench_config(a->config));
-    world.motion().move_by(a->axis, hw::parse_motion_value(a->by, world.motion().kind(a->axis)));
-    const double t = world.settle();
-    nlohmann::json j = status_json(world.motion());
+    const auto bench = hw::open_bench(hw::load_bench_config(a->config), a->simulate);
+    hw::MotionLayer& motion = bench->motion();
+    motion.move_by(a->axis, hw::parse_motion_value(a->by, motion.kind(a->axis)));
+    const double t = bench->settle();
+    nlohmann::json j = status_json(motion);
     j["settled_after_s"] = t;
-    if (world.contact()) j["contact"] = *world.contact();
     std::cout << j.dump(1) << '\n';
-    if (world.motion().fault()) throw Error("the move ended in a fault: " + *world.motion().fault());
+    if (motion.fault()) throw Error("the move ended in a fault: " + *motion.fault());
   });
 
   CLI::App* status = cmd->add_subcommand("status", "Print every axis's position and the fault state");
   status->callback([a] {
-    hw::SimulatedWorld world(hw::load_bench_config(a->config));
-    std::cout << status_json(world.motion()).dump(1) << '\n';
+    const auto bench = hw::open_bench(hw::load_bench_config(a->config), a->simulate);
+    nlohmann::json j = status_json(bench->motion());
+    j["bench"] = bench->name();
+    j["simulated"] = bench->simulated();
+    for (const auto& g : bench->stages()) j["stages"][g.name] = {{"role", hw::to_string(g.role)}, {"axes", g.axes}};
+    j["cameras"] = bench->camera_names();
+    std::cout << j.dump(1) << '\n';
   });
 }
 

@@ -134,6 +134,13 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
     for (const JsonNode& s : stages->items()) {
       StageConfig stage;
       stage.name = s.at("name").as_string();
+      if (auto r = s.find("role")) {
+        try {
+          stage.role = stage_role_from_string(r->as_string());
+        } catch (const Error& e) {
+          r->fail(e.what());
+        }
+      }
       if (auto m = s.find("carries_models")) {
         for (const JsonNode& x : m->items()) {
           const std::string name = x.as_string();
@@ -173,6 +180,44 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
       }
       c.cameras.push_back(ic);
     }
+  }
+  if (auto hw = root.find("hardware")) {
+    HardwareConfig h;
+    if (auto cams = hw->find("cameras")) {
+      for (const JsonNode& x : cams->items()) {
+        HardwareCameraConfig hc;
+        hc.name = x.at("name").as_string();
+        bool found = false;
+        for (const auto& cam : c.nominal.cameras) found = found || cam.name == hc.name;
+        if (!found) x.at("name").fail("the scene has no camera '" + hc.name + "'");
+        hc.driver = x.at("driver").as_string();
+        if (hc.driver != "aravis" && hc.driver != "opencv" && hc.driver != "sequence") {
+          x.at("driver").fail("expected aravis, opencv or sequence");
+        }
+        hc.device = x.at("device").as_string();
+        hc.pixel_format = x.get_string("pixel_format", hc.pixel_format);
+        hc.timeout_s = x.get_double("timeout_s", hc.timeout_s);
+        h.cameras.push_back(hc);
+      }
+    }
+    if (auto axes = hw->find("axes")) {
+      for (const JsonNode& x : axes->items()) {
+        HardwareAxisConfig ha;
+        ha.name = x.at("name").as_string();
+        if (axis_names.count(ha.name) == 0) x.at("name").fail("no axis '" + ha.name + "' in \"stages\"");
+        ha.driver = x.at("driver").as_string();
+        if (ha.driver != "shot") x.at("driver").fail("expected shot");
+        ha.port = x.at("port").as_string();
+        if (auto b = x.find("baud")) ha.baud = b->as_int();
+        if (auto r = x.find("rtscts")) ha.rtscts = r->as_bool();
+        ha.channel = x.at("channel").as_int();
+        if (auto t = x.find("timeout_ms")) ha.timeout_ms = t->as_int();
+        const bool per_um = x.has("pulses_per_um");
+        ha.pulses_per_unit_cfg = x.at(per_um ? "pulses_per_um" : "pulses_per_deg").as_double();
+        h.axes.push_back(ha);
+      }
+    }
+    c.hardware = h;
   }
   if (auto contacts = root.find("contacts")) {
     for (const JsonNode& x : contacts->items()) c.contacts.push_back(contact_rule_from_json(x, c.nominal));

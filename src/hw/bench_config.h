@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "hw/bench.h"
 #include "hw/contact.h"
 #include "hw/motion_layer.h"
 #include "hw/stepper_axis.h"
@@ -38,6 +39,7 @@ struct AxisConfig {
 
 struct StageConfig {
   std::string name;
+  StageRole role = StageRole::kOther;
   std::vector<std::string> carries_models;
   std::vector<std::string> carries_cameras;
   std::vector<AxisConfig> axes;  // applied in order: the first is the outermost
@@ -49,6 +51,29 @@ struct CameraImagingConfig {
   std::string key_path;    // "cameras[1].imaging"
 };
 
+// The devices of a hardware bench; axes keep their stage's limits and role from "stages".
+struct HardwareCameraConfig {
+  std::string name;    // a camera of the scene
+  std::string driver;  // "aravis", "opencv" or "sequence"
+  std::string device;  // Aravis id / OpenCV source / sequence folder
+  std::string pixel_format = "Mono8";
+  double timeout_s = 2.0;
+};
+struct HardwareAxisConfig {
+  std::string name;    // an axis of "stages"
+  std::string driver;  // "shot"
+  std::string port;
+  int baud = 9600;
+  bool rtscts = true;
+  int channel = 1;
+  double pulses_per_unit_cfg = 0;  // pulses per um (translation) or per deg (rotation)
+  int timeout_ms = 1000;
+};
+struct HardwareConfig {
+  std::vector<HardwareCameraConfig> cameras;
+  std::vector<HardwareAxisConfig> axes;
+};
+
 struct BenchConfig {
   std::filesystem::path file;
   std::string name;
@@ -58,6 +83,7 @@ struct BenchConfig {
   std::vector<StageConfig> stages;
   std::vector<CameraImagingConfig> cameras;
   std::vector<ContactRule> contacts;
+  std::optional<HardwareConfig> hardware;
 };
 
 // Reads and checks a bench file; errors name the file and the key path. Axis and camera names

@@ -1,5 +1,7 @@
 #include "hw/frame_recorder.h"
 
+#include "core/json_reader.h"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -52,7 +54,7 @@ void FrameRecorder::append(const std::string& text) {
   }
 }
 
-fs::path FrameRecorder::record(const Frame& frame) {
+void FrameRecorder::check_frame(const Frame& frame) const {
   if (frame.image.empty()) throw Error(folder_.string() + ": cannot record an empty frame (id " +
                                        std::to_string(frame.frame_id) + ")");
   if (have_last_id_ && frame.frame_id <= last_id_) {
@@ -62,6 +64,18 @@ fs::path FrameRecorder::record(const Frame& frame) {
   if (!std::isfinite(frame.timestamp_s)) {
     throw Error(folder_.string() + ": frame " + std::to_string(frame.frame_id) + " has no finite timestamp");
   }
+}
+
+fs::path FrameRecorder::record(const Frame& frame, const nlohmann::json& truth) {
+  check_frame(frame);  // before anything is written: no truth file without its frame
+  char name[40];
+  std::snprintf(name, sizeof name, "frame_%06zu.truth.json", count_);
+  write_file_atomically(folder_ / name, truth.dump(1) + "\n");
+  return record(frame);
+}
+
+fs::path FrameRecorder::record(const Frame& frame) {
+  check_frame(frame);
   char name[32];
   std::snprintf(name, sizeof name, "frame_%06zu", count_);
   const std::string file = name + options_.extension;

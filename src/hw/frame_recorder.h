@@ -4,6 +4,7 @@
 // one append write, so a crash leaves at most an image without a row, never a row without its
 // image or half a row.
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "hw/frame.h"
@@ -28,6 +29,9 @@ class FrameRecorder {
   // loupe::Error for an empty image, a frame_id that does not increase, a non-finite timestamp or a
   // failed write.
   std::filesystem::path record(const Frame& frame);
+  // The same, with the simulated bench's truth written beside the image as
+  // frame_NNNNNN.truth.json (atomically, before the frame's row).
+  std::filesystem::path record(const Frame& frame, const nlohmann::json& truth);
 
   std::size_t frames_recorded() const { return count_; }
   const std::filesystem::path& folder() const { return folder_; }
@@ -35,6 +39,7 @@ class FrameRecorder {
 
  private:
   void append(const std::string& text);
+  void check_frame(const Frame& frame) const;
 
   std::filesystem::path folder_;
   FrameRecorderOptions options_;

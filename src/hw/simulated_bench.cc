@@ -6,7 +6,18 @@
 
 namespace loupe::hw {
 
-SimulatedBench::SimulatedBench(const BenchConfig& config, GlContext* context) : world_(config) {
+std::vector<StageGroup> stage_groups(const BenchConfig& config) {
+  std::vector<StageGroup> groups;
+  for (const StageConfig& s : config.stages) {
+    StageGroup g{s.name, s.role, {}};
+    for (const AxisConfig& a : s.axes) g.axes.push_back(a.drive.name);
+    groups.push_back(g);
+  }
+  return groups;
+}
+
+SimulatedBench::SimulatedBench(const BenchConfig& config, GlContext* context)
+    : world_(config), stages_(stage_groups(config)) {
   if (context == nullptr) {
     own_context_ = EglContext::create();
     context = own_context_.get();

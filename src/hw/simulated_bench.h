@@ -1,13 +1,14 @@
 #pragma once
 // The simulated bench, the default when no hardware is configured: the simulated world (true
 // parts, cameras, stages, contacts, clock), its motion layer, and its cameras rendering with one
-// headless OpenGL context. What a procedure may use: motion(), camera(), advance()/settle().
+// headless OpenGL context. What a procedure may use: the Bench interface.
 // What tests and reports may use as well: world() (the truth API) and truth_json().
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "hw/bench.h"
 #include "hw/bench_config.h"
 #include "hw/simulated_camera.h"
 #include "hw/simulated_world.h"
@@ -16,17 +17,20 @@
 
 namespace loupe::hw {
 
-class SimulatedBench {
+class SimulatedBench : public Bench {
  public:
   // Without a context, the bench makes a headless EGL one (throws loupe::Error if there is none).
   explicit SimulatedBench(const BenchConfig& config, GlContext* context = nullptr);
-  ~SimulatedBench();
+  ~SimulatedBench() override;
 
-  MotionLayer& motion() { return world_.motion(); }
-  CameraDevice& camera(const std::string& name);
-  std::vector<std::string> camera_names() const;
-  void advance(double dt_s) { world_.advance(dt_s); }
-  double settle(double max_s = 60.0) { return world_.settle(max_s); }
+  std::string name() const override { return world_.config().name; }
+  bool simulated() const override { return true; }
+  MotionLayer& motion() override { return world_.motion(); }
+  CameraDevice& camera(const std::string& name) override;
+  std::vector<std::string> camera_names() const override;
+  const std::vector<StageGroup>& stages() const override { return stages_; }
+  void wait(double seconds) override { world_.advance(seconds); }
+  double settle(double timeout_s = 60.0) override { return world_.settle(timeout_s); }
 
   const SimulatedWorld& world() const { return world_; }
   // The world's truth with what a frame of `camera` was taken with (its id and time).
@@ -38,6 +42,10 @@ class SimulatedBench {
   std::unique_ptr<Renderer> renderer_;
   std::map<std::string, std::unique_ptr<SimulatedCamera>> cameras_;
   std::vector<std::string> camera_order_;
+  std::vector<StageGroup> stages_;
 };
+
+// The stage groups a bench file describes.
+std::vector<StageGroup> stage_groups(const BenchConfig& config);
 
 }  // namespace loupe::hw

@@ -18,9 +18,10 @@ SimulatedCamera::SimulatedCamera(const std::string& name, const SimulatedWorld& 
   const Camera truth = world_.true_camera(name_);
   sensor_ = {truth.width, truth.height};
   roi_ = {0, 0, truth.width, truth.height};
-  rebuild_former();
 }
 
+// Built at the first grab: its distortion and vignetting maps cost a good part of a second at
+// 5 Mpx, which a bench that only moves stages should not pay.
 void SimulatedCamera::rebuild_former() {
   ImagingOptions o = configured_;
   o.exposure *= exposure_us_ / kReferenceExposureUs;
@@ -38,6 +39,7 @@ Frame SimulatedCamera::grab() {
   request.depth = true;
   request.mask = true;
   renderer_.render_into(scene, camera, request, rendering_);
+  if (!former_) rebuild_former();
   Frame frame;
   frame.frame_id = next_frame_id_++;
   frame.timestamp_s = world_.clock().now_s();
@@ -51,7 +53,7 @@ void SimulatedCamera::set_exposure_us(double exposure_us) {
     throw Error("camera '" + name_ + "': exposure " + std::to_string(exposure_us) + " us out of (0, 1e7]");
   }
   exposure_us_ = exposure_us;
-  rebuild_former();
+  former_.reset();
 }
 
 void SimulatedCamera::set_gain_db(double gain_db) {
@@ -59,7 +61,7 @@ void SimulatedCamera::set_gain_db(double gain_db) {
     throw Error("camera '" + name_ + "': gain " + std::to_string(gain_db) + " dB out of [0, 40]");
   }
   gain_db_ = gain_db;
-  rebuild_former();
+  former_.reset();
 }
 
 void SimulatedCamera::set_roi(const cv::Rect& roi) {

@@ -5,9 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <opencv2/imgproc.hpp>
 
 #include "core/units.h"
+#include "hw/frame_recorder.h"
 #include "render/egl_context.h"
 
 namespace loupe::hw {
@@ -86,6 +88,30 @@ TEST(SimulatedBench, ExposureGainAndTruth) {
   EXPECT_TRUE(truth["models"].contains("rod"));
   // The truth is not the nominal.
   EXPECT_NE(truth["cameras"]["CCD-1"]["K"][0][0].get<double>(), cam.nominal_intrinsics()->pinhole().fx);
+}
+
+TEST(SimulatedBench, RecordedFramesCarryTheirTruth) {
+  SimulatedBench bench(load_bench_config(bench_file("paper002.json")), &context());
+  CameraDevice& cam = bench.camera("CCD-2");
+  cam.set_roi({1000, 800, 300, 200});
+  const auto dir = std::filesystem::temp_directory_path() / ("loupe_rec_" + std::to_string(::getpid()));
+  {
+    FrameRecorder recorder(dir);
+    for (int i = 0; i < 2; ++i) {
+      const Frame f = cam.grab();
+      recorder.record(f, bench.frame_truth("CCD-2", f));
+      bench.wait(0.1);
+    }
+  }
+  for (int i = 0; i < 2; ++i) {
+    const auto truth_file = dir / ("frame_00000" + std::to_string(i) + ".truth.json");
+    ASSERT_TRUE(std::filesystem::exists(truth_file));
+    std::ifstream in(truth_file);
+    const nlohmann::json truth = nlohmann::json::parse(in);
+    EXPECT_EQ(truth["frame"]["frame_id"], i);
+    EXPECT_NEAR(truth["time_s"].get<double>(), 0.1 * i, 1e-9);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
