@@ -13,6 +13,13 @@
 namespace loupe::hw {
 namespace {
 
+// The power of two by which an image is reduced before a Gaussian of sigma (px) runs on it.
+int reduction(double sigma) {
+  int f = 1;
+  while (sigma / (2 * f) >= 1.5) f *= 2;
+  return f;
+}
+
 // A Gaussian of sigma (px) from src into dst (same size; may be a view). Wide ones run on the
 // image reduced by f = 2^j (area down, linear up; together they add about (f/2)^2 of variance,
 // which the coarse kernel leaves out).
@@ -21,8 +28,7 @@ void smooth(const cv::Mat& src, cv::Mat& dst, double sigma) {
     src.copyTo(dst);
     return;
   }
-  int f = 1;
-  while (sigma / (2 * f) >= 1.5) f *= 2;
+  const int f = reduction(sigma);
   if (f == 1) {
     const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
     cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
@@ -45,6 +51,125 @@ struct Workspace {
     bin.create(size, CV_16SC1);
   }
 };
+
+// Per row of the frame, the columns [x0, x1] a layer's work needs (x1 < x0: none).
+struct Span {
+  int x0 = std::numeric_limits<int>::max(), x1 = -1;
+  void add(int x) { x0 = std::min(x0, x), x1 = std::max(x1, x); }
+  void add(const Span& s) { x0 = std::min(x0, s.x0), x1 = std::max(x1, s.x1); }
+};
+
+// Layer k when its blur runs reduced by f: its membership m, the nearer coverage n and m * radiance
+// are averaged straight into cells of f x f pixels (aligned to the frame), the continuation
+// behind nearer parts and both blurs run on the cells, and the result is interpolated bilinearly
+// while it is composited over `out`, only where it is non-zero. The fill's weight and ratio vary
+// over a scale >= 6 f, so taking them per cell rather than per pixel changes nothing visible.
+void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& weight, int k, double sigma,
+                  double sigma_fill, int f, const cv::Rect& roi, const std::vector<Span>& spans, cv::Mat& out) {
+  const int rows = out.rows, cols = out.cols;
+  const int gx0 = roi.x / f, gy0 = roi.y / f;
+  const int cw = (roi.x + roi.width + f - 1) / f - gx0, ch = (roi.y + roi.height + f - 1) / f - gy0;
+  const int px0 = gx0 * f, py0 = gy0 * f;
+  const int px1 = std::min((gx0 + cw) * f, cols), py1 = std::min((gy0 + ch) * f, rows);
+  thread_local cv::Mat M, N, ML, D, DL, A, P, BA, BP;
+  for (cv::Mat* x : {&M, &N, &ML}) x->create(ch, cw, CV_32FC1), x->setTo(0);
+  for (int y = py0; y < py1; ++y) {
+    const Span& s = spans[y];
+    if (s.x1 < s.x0) continue;
+    const std::int16_t* b = bin.ptr<std::int16_t>(y);
+    const float* w = weight.ptr<float>(y);
+    const float* l = radiance.ptr<float>(y);
+    const int cy = y / f - gy0;
+    float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+    const int xa = std::max(s.x0, px0), xb = std::min(s.x1 + 1, px1);
+    for (int x = xa; x < xb;) {
+      const int c = x / f - gx0, xe = std::min((x / f + 1) * f, xb);
+      float sm = 0.0f, sn = 0.0f, sl = 0.0f;
+      for (; x < xe; ++x) {
+        if (b[x] < 0) continue;
+        if (b[x] == k) {
+          sm += w[x], sn += 1.0f - w[x], sl += w[x] * l[x];
+        } else if (b[x] + 1 == k) {
+          sm += 1.0f - w[x], sl += (1.0f - w[x]) * l[x];
+        } else if (b[x] > k) {
+          sn += 1.0f;
+        }
+      }
+      pm[c] += sm, pn[c] += sn, pl[c] += sl;
+    }
+  }
+  bool any_nearer = false;
+  for (int cy = 0; cy < ch; ++cy) {
+    const float inv_h = 1.0f / static_cast<float>(std::min((gy0 + cy + 1) * f, rows) - (gy0 + cy) * f);
+    float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+    for (int c = 0; c < cw; ++c) {
+      const float inv = inv_h / static_cast<float>(std::min((gx0 + c + 1) * f, cols) - (gx0 + c) * f);
+      pm[c] *= inv, pn[c] *= inv, pl[c] *= inv;
+      any_nearer |= pn[c] > 0.0f;
+    }
+  }
+  const double fc = static_cast<double>(f);
+  cv::Mat a = M, p = ML;
+  if (any_nearer) {
+    D.create(ch, cw, CV_32FC1), DL.create(ch, cw, CV_32FC1);
+    const double s_fill = std::sqrt(std::max(sigma_fill * sigma_fill / (fc * fc) - 0.25, 0.01));
+    smooth(M, D, s_fill);
+    smooth(ML, DL, s_fill);
+    A.create(ch, cw, CV_32FC1), P.create(ch, cw, CV_32FC1);
+    for (int cy = 0; cy < ch; ++cy) {
+      const float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+      const float *pd = D.ptr<float>(cy), *pdl = DL.ptr<float>(cy);
+      float *pa = A.ptr<float>(cy), *pp = P.ptr<float>(cy);
+      for (int c = 0; c < cw; ++c) {
+        const float ext = pn[c] * std::min(50.0f * pd[c], 1.0f);
+        const float fill = pd[c] > 1e-6f ? pdl[c] / pd[c] : 0.0f;
+        pa[c] = pm[c] + ext;
+        pp[c] = pl[c] + ext * fill;
+      }
+    }
+    a = A, p = P;
+  }
+  const double s = std::sqrt(std::max(sigma * sigma / (fc * fc) - 0.25, 0.01));
+  const int ksize = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
+  cv::GaussianBlur(a, BA, cv::Size(ksize, ksize), s, s, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(p, BP, cv::Size(ksize, ksize), s, s, cv::BORDER_REPLICATE);
+
+  // Composite: pixel x lies at cell coordinate (x + 0.5) / f - 0.5 (clamped at the ends).
+  std::vector<int> xi(static_cast<std::size_t>(px1 - px0));
+  std::vector<float> xt(xi.size());
+  for (int x = px0; x < px1; ++x) {
+    const float u = std::clamp((static_cast<float>(x) + 0.5f) / static_cast<float>(f) - 0.5f -
+                                   static_cast<float>(gx0), 0.0f, static_cast<float>(cw - 1));
+    const int i = std::min(static_cast<int>(u), std::max(cw - 2, 0));
+    xi[x - px0] = i, xt[x - px0] = cw > 1 ? u - static_cast<float>(i) : 0.0f;
+  }
+  std::vector<float> ra(cw + 1), rp(cw + 1);
+  for (int y = py0; y < py1; ++y) {
+    const float v = std::clamp((static_cast<float>(y) + 0.5f) / static_cast<float>(f) - 0.5f -
+                                   static_cast<float>(gy0), 0.0f, static_cast<float>(ch - 1));
+    const int j = std::min(static_cast<int>(v), std::max(ch - 2, 0));
+    const float t = ch > 1 ? v - static_cast<float>(j) : 0.0f;
+    const int j1 = std::min(j + 1, ch - 1);
+    const float *a0 = BA.ptr<float>(j), *a1 = BA.ptr<float>(j1), *p0 = BP.ptr<float>(j), *p1 = BP.ptr<float>(j1);
+    int c0 = cw, c1 = -1;
+    for (int c = 0; c < cw; ++c) {
+      ra[c] = a0[c] + t * (a1[c] - a0[c]);
+      rp[c] = p0[c] + t * (p1[c] - p0[c]);
+      if (ra[c] != 0.0f || rp[c] != 0.0f) c0 = std::min(c0, c), c1 = c;
+    }
+    if (c1 < 0) continue;
+    ra[cw] = ra[cw - 1], rp[cw] = rp[cw - 1];
+    const int xa = std::max(px0, (gx0 + c0 - 1) * f), xb = std::min(px1, (gx0 + c1 + 2) * f);
+    float* o = out.ptr<float>(y);
+    for (int x = xa; x < xb; ++x) {
+      const int i = xi[x - px0];
+      const float tx = xt[x - px0];
+      const float ax = ra[i] + tx * (ra[i + 1] - ra[i]);
+      const float pxv = rp[i] + tx * (rp[i + 1] - rp[i]);
+      o[x] = pxv + (1.0f - std::min(ax, 1.0f)) * o[x];
+    }
+  }
+}
 
 // Signed CoC levels, descending (far to near): 0 and +-c_i where the blur sigmas of successive
 // levels grow by level_ratio or level_step_px, whichever is more.
@@ -112,9 +237,12 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
   bin.setTo(-1);
   std::vector<cv::Rect> boxes(n_levels);
   std::vector<int> x0(n_levels, cols), x1(n_levels, -1), y0(n_levels, rows), y1(n_levels, -1);
+  // Per level and row: the columns of its members, and those of pixels whose nearest level it is.
+  std::vector<std::vector<Span>> level_spans(n_levels, std::vector<Span>(rows)), top_spans = level_spans;
   auto grow = [&](int k, int x, int y) {
     x0[k] = std::min(x0[k], x), x1[k] = std::max(x1[k], x);
     y0[k] = std::min(y0[k], y), y1[k] = std::max(y1[k], y);
+    level_spans[k][y].add(x);
   };
   for (int r = 0; r < rows; ++r) {
     const float* c = signed_coc_px.ptr<float>(r);
@@ -130,6 +258,7 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
         w[x] = k - 1 >= 0 ? 0.0f : 1.0f;
         if (k - 1 >= 0) grow(k - 1, x, r);
         grow(k, x, r);
+        top_spans[k][r].add(x);
         continue;
       }
       const float t = (c[x] - levels[k + 1]) / (levels[k] - levels[k + 1]);
@@ -137,6 +266,15 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
       w[x] = std::clamp(t, 0.0f, 1.0f);
       grow(k, x, r);
       grow(k + 1, x, r);
+      top_spans[w[x] < 1.0f ? k + 1 : k][r].add(x);
+    }
+  }
+  // A layer's work covers its members and everything nearer (which hides its continuation).
+  for (int r = 0; r < rows; ++r) {
+    Span nearer;
+    for (int k = n_levels - 1; k >= 0; --k) {
+      level_spans[k][r].add(nearer);
+      nearer.add(top_spans[k][r]);
     }
   }
 
@@ -154,6 +292,11 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
     const cv::Rect roi = cv::Rect(cv::Point(x0[k] - margin, y0[k] - margin),
                                   cv::Point(x1[k] + margin + 1, y1[k] + margin + 1)) &
                          cv::Rect(0, 0, cols, rows);
+    const int f = reduction(sigma);
+    if (sigma >= options.min_sigma_px && f > 1) {
+      coarse_layer(radiance, bin, weight, k, sigma, sigma_fill, f, roi, level_spans[k], out);
+      continue;
+    }
     // m: membership in layer k; n: coverage by nearer layers (which hide layer k's continuation).
     cv::Mat m = ws.m(roi), n = ws.n(roi), ml = ws.ml(roi);
     bool any_nearer = false;
