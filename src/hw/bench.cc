@@ -32,6 +32,12 @@ const char* to_string(StageRole role) {
   return "?";
 }
 
+void Bench::no_such_camera(const std::string& name) const {
+  std::string list;
+  for (const auto& n : camera_names()) list += (list.empty() ? "" : ", ") + n;
+  throw Error("bench '" + this->name() + "' has no camera '" + name + "' (cameras: " + list + ")");
+}
+
 const StageGroup& Bench::stage(StageRole role) const {
   for (const StageGroup& g : stages()) {
     if (g.role == role) return g;

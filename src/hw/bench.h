@@ -44,6 +44,8 @@ class Bench {
   virtual CameraDevice& camera(const std::string& name) = 0;
   virtual MotionLayer& motion() = 0;
   virtual const std::vector<StageGroup>& stages() const = 0;
+  // For implementations: the error for a camera the bench has not got, listing those it has.
+  [[noreturn]] void no_such_camera(const std::string& name) const;
   // The stage with this role (the first one); throws naming the role when there is none.
   const StageGroup& stage(StageRole role) const;
 

@@ -65,14 +65,8 @@ AxisConfig axis_from_json(const JsonNode& n, const Scene& scene) {
     const std::string prefix = "optical_axis:";
     if (spec.rfind(prefix, 0) != 0) d.fail("expected [x, y, z] or \"optical_axis:CAMERA\"");
     const std::string cam = spec.substr(prefix.size());
-    bool found = false;
-    for (const auto& c : scene.cameras) {
-      if (c.name == cam) {
-        a.direction = c.cam_from_world.inverse().linear().col(2);
-        found = true;
-      }
-    }
-    if (!found) d.fail("the scene has no camera '" + cam + "'");
+    if (!scene.has_camera(cam)) d.fail("the scene has no camera '" + cam + "'");
+    a.direction = scene.camera(cam).cam_from_world.inverse().linear().col(2);
   } else {
     a.direction = vec3(d);
     if (a.direction.norm() < 1e-9) d.fail("must be non-zero");
@@ -142,22 +136,10 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
         }
       }
       if (auto m = s.find("carries_models")) {
-        for (const JsonNode& x : m->items()) {
-          const std::string name = x.as_string();
-          bool found = false;
-          for (const auto& sm : c.nominal.models) found = found || sm.name == name;
-          if (!found) x.fail("the scene has no model '" + name + "'");
-          stage.carries_models.push_back(name);
-        }
+        for (const JsonNode& x : m->items()) stage.carries_models.push_back(scene_model_name(x, c.nominal));
       }
       if (auto m = s.find("carries_cameras")) {
-        for (const JsonNode& x : m->items()) {
-          const std::string name = x.as_string();
-          bool found = false;
-          for (const auto& cam : c.nominal.cameras) found = found || cam.name == name;
-          if (!found) x.fail("the scene has no camera '" + name + "'");
-          stage.carries_cameras.push_back(name);
-        }
+        for (const JsonNode& x : m->items()) stage.carries_cameras.push_back(scene_camera_name(x, c.nominal));
       }
       for (const JsonNode& a : s.at("axes").items()) {
         AxisConfig axis = axis_from_json(a, c.nominal);
@@ -170,10 +152,7 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
   if (auto cams = root.find("cameras")) {
     for (const JsonNode& x : cams->items()) {
       CameraImagingConfig ic;
-      ic.camera = x.at("name").as_string();
-      bool found = false;
-      for (const auto& cam : c.nominal.cameras) found = found || cam.name == ic.camera;
-      if (!found) x.at("name").fail("the scene has no camera '" + ic.camera + "'");
+      ic.camera = scene_camera_name(x.at("name"), c.nominal);
       if (auto im = x.find("imaging")) {
         ic.imaging = im->raw();
         ic.key_path = im->path();
@@ -186,10 +165,7 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
     if (auto cams = hw->find("cameras")) {
       for (const JsonNode& x : cams->items()) {
         HardwareCameraConfig hc;
-        hc.name = x.at("name").as_string();
-        bool found = false;
-        for (const auto& cam : c.nominal.cameras) found = found || cam.name == hc.name;
-        if (!found) x.at("name").fail("the scene has no camera '" + hc.name + "'");
+        hc.name = scene_camera_name(x.at("name"), c.nominal);
         hc.driver = x.at("driver").as_string();
         if (hc.driver != "aravis" && hc.driver != "opencv" && hc.driver != "sequence") {
           x.at("driver").fail("expected aravis, opencv or sequence");

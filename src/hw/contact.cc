@@ -114,14 +114,7 @@ std::optional<std::string> check(const KeepOutRule& r, const Scene& scene) {
 
 ContactRule contact_rule_from_json(const JsonNode& n, const Scene& scene) {
   const std::string type = n.at("type").as_string();
-  auto model_name = [&](const std::string& key) {
-    const JsonNode k = n.at(key);
-    const std::string name = k.as_string();
-    bool found = false;
-    for (const auto& m : scene.models) found = found || m.name == name;
-    if (!found) k.fail("the scene has no model '" + name + "'");
-    return name;
-  };
+  auto model_name = [&](const std::string& key) { return scene_model_name(n.at(key), scene); };
   if (type == "peg_in_hole") {
     PegInHoleRule r;
     r.peg = model_name("peg");
@@ -147,13 +140,7 @@ ContactRule contact_rule_from_json(const JsonNode& n, const Scene& scene) {
     r.part = model_name("part");
     r.datum = n.at("datum").as_string();
     r.radius_mm = n.get_double("radius_mm", 0.0);
-    for (const JsonNode& o : n.at("obstacles").items()) {
-      const std::string name = o.as_string();
-      bool found = false;
-      for (const auto& m : scene.models) found = found || m.name == name;
-      if (!found) o.fail("the scene has no model '" + name + "'");
-      r.obstacles.push_back(name);
-    }
+    for (const JsonNode& o : n.at("obstacles").items()) r.obstacles.push_back(scene_model_name(o, scene));
     return r;
   }
   n.at("type").fail("expected peg_in_hole, levers_in_grooves or keep_out");

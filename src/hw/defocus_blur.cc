@@ -31,7 +31,8 @@ void smooth(const cv::Mat& src, cv::Mat& dst, double sigma) {
   const int f = reduction(sigma);
   if (f == 1) {
     const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
-    cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
+    // Isolated: src may be a view, and what lies around it in its parent is not part of it.
+    cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
     return;
   }
   thread_local cv::Mat small, blurred;

@@ -10,8 +10,10 @@
 // radiance extrapolated by normalised convolution, fading out beyond the reach of the widest
 // blur in front of it), so a surface cut into two layers has no seam and a sharp part in front of a blurred one does not bleed into
 // it, while a blurred part in front spreads over its sharp surroundings as a real lens does.
-// Large kernels run on an image reduced by powers of two, and every layer only within its
-// bounding box, which keeps a 5 Mpx frame at tens of milliseconds.
+// A layer whose blur is wide (sigma >= 3 px) is worked entirely on cells of 2^j x 2^j pixels,
+// accumulated straight from the frame over the columns it touches, and interpolated back only
+// where it is non-zero while it is composited; narrow ones run at full resolution within their
+// bounding box.
 //
 // The kernel is a Gaussian with sigma = CoC diameter / 4 (the second moment of the uniform disc
 // of geometric optics), combined in quadrature with the in-focus PSF sigma (diffraction).

@@ -42,11 +42,7 @@ SimulatedBench::~SimulatedBench() {
 
 CameraDevice& SimulatedBench::camera(const std::string& name) {
   auto it = cameras_.find(name);
-  if (it == cameras_.end()) {
-    std::string list;
-    for (const auto& n : camera_order_) list += (list.empty() ? "" : ", ") + n;
-    throw Error("the bench has no camera '" + name + "' (cameras: " + list + ")");
-  }
+  if (it == cameras_.end()) no_such_camera(name);
   return *it->second;
 }
 

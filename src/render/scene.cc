@@ -1,5 +1,6 @@
 #include "render/scene.h"
 
+#include <algorithm>
 #include <map>
 
 #include "core/error.h"
@@ -25,6 +26,14 @@ Eigen::Vector3f color_from_json(const JsonNode& node) {
 }
 
 }  // namespace
+
+bool Scene::has_camera(const std::string& name) const {
+  return std::any_of(cameras.begin(), cameras.end(), [&](const Camera& c) { return c.name == name; });
+}
+
+bool Scene::has_model(const std::string& name) const {
+  return std::any_of(models.begin(), models.end(), [&](const SceneModel& m) { return m.name == name; });
+}
 
 const Camera& Scene::camera(const std::string& name) const {
   for (const auto& c : cameras) {
@@ -114,18 +123,27 @@ Scene load_scene(const std::filesystem::path& file) {
       const std::string name = a.as_string();
       const auto slash = name.find('/');
       if (slash == std::string::npos) a.fail("expected 'model/datum'");
-      const SceneModel* sm = nullptr;
-      for (const auto& m : scene.models) {
-        if (m.name == name.substr(0, slash)) sm = &m;
-      }
-      if (sm == nullptr) a.fail("no model named '" + name.substr(0, slash) + "'");
-      if (sm->model->find_datum(name.substr(slash + 1)) == nullptr) {
-        a.fail("model '" + sm->name + "' has no datum '" + name.substr(slash + 1) + "'");
+      const std::string model_name = name.substr(0, slash), datum_name = name.substr(slash + 1);
+      if (!scene.has_model(model_name)) a.fail("no model named '" + model_name + "'");
+      if (scene.model(model_name).model->find_datum(datum_name) == nullptr) {
+        a.fail("model '" + model_name + "' has no datum '" + datum_name + "'");
       }
       scene.annotations.push_back(name);
     }
   }
   return scene;
+}
+
+std::string scene_model_name(const JsonNode& node, const Scene& scene) {
+  const std::string name = node.as_string();
+  if (!scene.has_model(name)) node.fail("the scene has no model '" + name + "'");
+  return name;
+}
+
+std::string scene_camera_name(const JsonNode& node, const Scene& scene) {
+  const std::string name = node.as_string();
+  if (!scene.has_camera(name)) node.fail("the scene has no camera '" + name + "'");
+  return name;
 }
 
 std::vector<std::string> part_id_names(const Scene& scene) {

@@ -44,6 +44,8 @@ struct Scene {
     return {background.z() * 255.0, background.y() * 255.0, background.x() * 255.0};
   }
 
+  bool has_camera(const std::string& name) const;
+  bool has_model(const std::string& name) const;
   // Throws loupe::Error listing the names available when there is no such camera / model.
   const Camera& camera(const std::string& name) const;
   SceneModel& model(const std::string& name);
@@ -52,6 +54,12 @@ struct Scene {
   // The default lights when a scene names none: a key light from above the cameras and a fill.
   static std::vector<DirectionalLight> default_lights();
 };
+
+class JsonNode;
+
+// The string at `node`, checked to name a model (camera) of the scene; errors name the key.
+std::string scene_model_name(const JsonNode& node, const Scene& scene);
+std::string scene_camera_name(const JsonNode& node, const Scene& scene);
 
 // Parses a scene file; model paths are relative to the scene file. Errors name the key path.
 Scene load_scene(const std::filesystem::path& file);

@@ -4,6 +4,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "app/run_loupe.h"
+
 #include <array>
 #include <functional>
 #include <sys/wait.h>
@@ -25,19 +27,10 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct CommandResult {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
+using testing::CommandResult;
 
 CommandResult run(const std::string& args, const std::string& env_prefix = "") {
-  const std::string cmd = env_prefix + " '" + std::string(LOUPE_EXE) + "' " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (pipe != nullptr && std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
-  const int status = pipe != nullptr ? pclose(pipe) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return testing::run_loupe(args, env_prefix);
 }
 
 fs::path source_dir() {
