@@ -20,6 +20,7 @@ struct BenchArgs {
   std::string camera, out, truth_out;
   std::string axis, by;
   bool simulate = false;
+  double zoom = 1.0;
 };
 
 // Positions in the units the keys name: mm for translations, degrees for rotations.
@@ -50,11 +51,16 @@ void add_bench_command(CLI::App& app) {
   snap->add_option("--camera", a->camera, "Camera name")->required();
   snap->add_option("--out", a->out, "Image file (8-bit PNG)")->required();
   snap->add_option("--truth-out", a->truth_out, "The truth of the frame (JSON)");
+  snap->add_option("--zoom", a->zoom, "Zoom relative to the scene's intrinsics (simulated bench; see zoom_range)");
   snap->callback([a] {
     const auto bench = hw::open_bench(hw::load_bench_config(a->config), a->simulate);
-    const auto* sim = dynamic_cast<const hw::SimulatedBench*>(bench.get());
+    auto* sim = dynamic_cast<hw::SimulatedBench*>(bench.get());
     if (!a->truth_out.empty() && sim == nullptr) {
       throw Error("--truth-out: only the simulated bench knows the truth");
+    }
+    if (a->zoom != 1.0) {
+      if (sim == nullptr) throw Error("--zoom: the hardware bench has no zoom drive");
+      sim->set_zoom(a->camera, a->zoom);
     }
     const hw::Frame frame = bench->camera(a->camera).grab();
     write_image_atomically(a->out, frame.image);

@@ -153,6 +153,12 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
     for (const JsonNode& x : cams->items()) {
       CameraImagingConfig ic;
       ic.camera = scene_camera_name(x.at("name"), c.nominal);
+      if (auto z = x.find("zoom_range")) {
+        std::tie(ic.zoom_min, ic.zoom_max) = range(*z);
+        if (!(ic.zoom_min > 0) || ic.zoom_min > 1 || ic.zoom_max < 1) {
+          z->fail("expected [min, max] with 0 < min <= 1 <= max (1: the scene's intrinsics)");
+        }
+      }
       if (auto im = x.find("imaging")) {
         ic.imaging = im->raw();
         ic.key_path = im->path();

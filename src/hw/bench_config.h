@@ -47,6 +47,9 @@ struct StageConfig {
 
 struct CameraImagingConfig {
   std::string camera;
+  // The zoom lens: magnification relative to the scene's intrinsics, within this range
+  // ([1, 1]: a fixed lens). Paper 000's 0.47-4.5x zoom at the scene's 1.5x is [0.313, 3].
+  double zoom_min = 1.0, zoom_max = 1.0;
   nlohmann::json imaging;  // parsed by the image-formation stage (key paths kept for errors)
   std::string key_path;    // "cameras[1].imaging"
 };

@@ -48,6 +48,12 @@ CameraDevice& SimulatedBench::camera(const std::string& name) {
 
 std::vector<std::string> SimulatedBench::camera_names() const { return camera_order_; }
 
+void SimulatedBench::set_zoom(const std::string& camera, double zoom) {
+  world_.set_zoom(camera, zoom);
+  auto it = cameras_.find(camera);
+  if (it != cameras_.end()) it->second->optics_changed();
+}
+
 nlohmann::json SimulatedBench::frame_truth(const std::string& camera, const Frame& frame) const {
   nlohmann::json j = world_.truth_json();
   j["frame"] = {{"camera", camera}, {"frame_id", frame.frame_id}, {"timestamp_s", frame.timestamp_s}};

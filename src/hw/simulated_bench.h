@@ -33,6 +33,8 @@ class SimulatedBench : public Bench {
   double settle(double timeout_s = 60.0) override { return world_.settle(timeout_s); }
 
   const SimulatedWorld& world() const { return world_; }
+  // The zoom lens of a camera (see SimulatedWorld::set_zoom).
+  void set_zoom(const std::string& camera, double zoom);
   // The world's truth with what a frame of `camera` was taken with (its id and time).
   nlohmann::json frame_truth(const std::string& camera, const Frame& frame) const;
 

@@ -36,6 +36,9 @@ class SimulatedCamera : public CameraDevice {
   double frame_rate_hz() const override { return frame_rate_hz_; }
   std::optional<Camera> nominal_intrinsics() const override;
 
+  // The intrinsics changed (zoom): the image formation is rebuilt at the next grab.
+  void optics_changed() { former_.reset(); }
+
   // The ideal rendering behind the last frame (for tests and the truth record).
   const RenderResult& last_rendering() const { return rendering_; }
 

@@ -157,8 +157,56 @@ Eigen::Isometry3d SimulatedWorld::stage_motion(const std::string& name, bool is_
   return motion;
 }
 
+namespace {
+
+void apply_zoom(Camera& cam, double zoom) {
+  if (zoom == 1.0) return;
+  if (cam.is_pinhole()) {
+    auto in = cam.pinhole();
+    in.fx *= zoom;
+    in.fy *= zoom;
+    in.s *= zoom;
+    cam.intrinsics = in;
+  } else {
+    auto in = cam.telecentric();
+    in.sx *= zoom;
+    in.sy *= zoom;
+    cam.intrinsics = in;
+  }
+}
+
+}  // namespace
+
+void SimulatedWorld::set_zoom(const std::string& camera, double zoom) {
+  if (!config_.nominal.has_camera(camera)) config_.nominal.camera(camera);  // throws, listing them
+  double lo = 1.0, hi = 1.0;
+  for (const auto& c : config_.cameras) {
+    if (c.camera == camera) {
+      lo = c.zoom_min;
+      hi = c.zoom_max;
+    }
+  }
+  if (!(zoom >= lo && zoom <= hi)) {
+    throw Error("camera '" + camera + "': zoom " + std::to_string(zoom) + " outside its range [" +
+                std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  zoom_[camera] = zoom;
+}
+
+double SimulatedWorld::zoom(const std::string& camera) const {
+  auto it = zoom_.find(camera);
+  return it == zoom_.end() ? 1.0 : it->second;
+}
+
+Scene SimulatedWorld::nominal_scene() const {
+  Scene scene = config_.nominal;
+  for (auto& cam : scene.cameras) apply_zoom(cam, zoom(cam.name));
+  return scene;
+}
+
 Scene SimulatedWorld::true_scene() const {
   Scene scene = truth_initial_;
+  for (auto& cam : scene.cameras) apply_zoom(cam, zoom(cam.name));
   for (auto& sm : scene.models) sm.world_from_model = stage_motion(sm.name, false) * sm.world_from_model;
   for (auto& cam : scene.cameras) {
     const Eigen::Isometry3d world_from_cam = stage_motion(cam.name, true) * cam.cam_from_world.inverse();
@@ -185,6 +233,7 @@ nlohmann::json SimulatedWorld::truth_json() const {
     nlohmann::json c;
     c["cam_from_world"] = matrix_json(to_matrix(cam.cam_from_world));
     c["width"] = cam.width;
+    c["zoom"] = zoom(cam.name);
     c["height"] = cam.height;
     if (cam.is_pinhole()) {
       c["model"] = "pinhole";

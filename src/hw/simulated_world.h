@@ -4,6 +4,7 @@
 // scales), the stepper-driven stages that carry them, and the simulated clock. Only commanded and
 // encoder positions leave it through the motion layer; true_scene() and truth_json() are the
 // separate truth API for tests and reports.
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -37,10 +38,17 @@ class SimulatedWorld {
   double settle(double max_s = 60.0, double step_s = 0.005);
 
   // The nominal scene (what loupe is told) and the true one at the current stage positions.
-  const Scene& nominal_scene() const { return config_.nominal; }
+  // Both at the current zoom of each camera (set_zoom).
+  Scene nominal_scene() const;
   Scene true_scene() const;
   // The true camera (intrinsics and pose) now; throws naming a camera the bench has not got.
   Camera true_camera(const std::string& name) const;
+
+  // The zoom lens of a camera: magnification relative to the scene's intrinsics, within the
+  // bench file's zoom_range. It scales the focal lengths (px/mm for telecentric cameras) of the
+  // true and the nominal camera alike about the principal point. Throws outside the range.
+  void set_zoom(const std::string& camera, double zoom);
+  double zoom(const std::string& camera) const;
 
   // Everything true: camera intrinsics and poses, part poses and scales, axis positions and
   // directions, the clock.
@@ -68,6 +76,7 @@ class SimulatedWorld {
   MotionLayer motion_;
   SimClock clock_;
   std::optional<std::string> contact_;
+  std::map<std::string, double> zoom_;
 };
 
 }  // namespace loupe::hw

@@ -97,6 +97,22 @@ TEST(SimulatedWorld, FocusDriveMovesItsCameraAlongTheOpticalAxis) {
   EXPECT_GT(std::abs(shift.normalized().dot(axis)), 0.9999);
 }
 
+TEST(SimulatedWorld, ZoomScalesTrueAndNominalFocalLengthsWithinItsRange) {
+  const BenchConfig config = load_bench_config(bench_file("paper002.json"));
+  SimulatedWorld world(config);
+  const double true_fx = world.true_camera("CCD-3").pinhole().fx;
+  const double true_cx = world.true_camera("CCD-3").pinhole().cx;
+  const double nominal_fx = world.nominal_scene().camera("CCD-3").pinhole().fx;
+  world.set_zoom("CCD-3", 4.0 / 3.0);  // 4 um/px -> 3 um/px
+  EXPECT_NEAR(world.true_camera("CCD-3").pinhole().fx, true_fx * 4 / 3, 1e-9);
+  EXPECT_NEAR(world.nominal_scene().camera("CCD-3").pinhole().fx, nominal_fx * 4 / 3, 1e-9);
+  EXPECT_DOUBLE_EQ(world.true_camera("CCD-3").pinhole().cx, true_cx);  // about the principal point
+  EXPECT_EQ(world.truth_json()["cameras"]["CCD-3"]["zoom"], 4.0 / 3.0);
+  EXPECT_THROW(world.set_zoom("CCD-3", 2.0), Error);  // beyond the 3-5 um/px lens
+  EXPECT_THROW(world.set_zoom("CCD-1", 1.1), Error);  // a fixed lens
+  EXPECT_THROW(world.set_zoom("CCD-9", 1.0), Error);
+}
+
 TEST(BenchConfig, ErrorsNameTheKey) {
   const auto dir = std::filesystem::temp_directory_path() / ("loupe_bench_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
