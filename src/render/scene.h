@@ -18,7 +18,7 @@ struct SceneModel {
   std::string name;
   std::shared_ptr<const Model> model;
   Eigen::Isometry3d world_from_model = Eigen::Isometry3d::Identity();
-  std::optional<Eigen::Vector3f> color;  // overrides every part's colour when set
+  std::optional<Eigen::Vector3f> color = std::nullopt;  // overrides every part's colour when set
   bool visible = true;
 };
 

@@ -85,7 +85,7 @@ TEST(Renderer, PartIdsMaskAndNamesAgree) {
   for (double x : {-2.0, 2.0}) {
     std::vector<cv::Point2f> corners, hull;
     for (int k = 0; k < 8; ++k) {
-      const Eigen::Vector2d p = cam.project({x + (k & 1 ? 1 : -1), k & 2 ? 1 : -1, k & 4 ? 1 : -1});
+      const Eigen::Vector2d p = cam.project({x + (k & 1 ? 1.0 : -1.0), k & 2 ? 1.0 : -1.0, k & 4 ? 1.0 : -1.0});
       corners.emplace_back(float(p.x()), float(p.y()));
     }
     cv::convexHull(corners, hull);
