@@ -56,7 +56,9 @@ void form_only(benchmark::State& state, const Scene* scene, std::string name, in
   f.renderer.render_into(*scene, camera, request(), r);
   const ImageFormer former(camera, options_for(name));
   OpenCvThreads t(threads);
-  std::uint64_t frame = 0;
+  // Warm-up: the blur's work buffers are allocated (and page-faulted in) on the first frame.
+  benchmark::DoNotOptimize(former.form(r, 0).data);
+  std::uint64_t frame = 1;
   for (auto _ : state) benchmark::DoNotOptimize(former.form(r, frame++).data);
   state.SetLabel(f.context->description());
 }
@@ -68,7 +70,8 @@ void render_and_form(benchmark::State& state, const Scene* scene, std::string na
   f.renderer.render_into(*scene, camera, request(), r);  // warm-up
   const ImageFormer former(camera, options_for(name));
   OpenCvThreads t(threads);
-  std::uint64_t frame = 0;
+  benchmark::DoNotOptimize(former.form(r, 0).data);  // warm-up, as above
+  std::uint64_t frame = 1;
   for (auto _ : state) {
     f.renderer.render_into(*scene, camera, request(), r);
     benchmark::DoNotOptimize(former.form(r, frame++).data);
