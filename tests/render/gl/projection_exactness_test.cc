@@ -53,6 +53,17 @@ Disagreement compare(const cv::Mat& mask, const std::array<Eigen::Vector2d, 3>& 
   return out;
 }
 
+// The coverage mask of one world-frame triangle seen by `cam`.
+cv::Mat render_triangle_mask(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c,
+                             const Camera& cam) {
+  Scene scene;
+  scene.models.push_back({"tri", testing::triangle_model(a, b, c), Eigen::Isometry3d::Identity()});
+  RenderRequest req;
+  req.color = false;
+  req.mask = true;
+  return shared_renderer().render(scene, cam, req).mask;
+}
+
 Camera pinhole_camera(double fx, double fy, double s, double cx, double cy) {
   Camera cam;
   cam.name = "pinhole";
@@ -77,12 +88,7 @@ TEST(ProjectionExactness, PinholeMatchesProjectPointsAtManySubpixelOffsets) {
     const Eigen::Vector3f a(-1.6f + 0.1f * float(frac(rng)), -1.1f, 0.3f);
     const Eigen::Vector3f b(1.7f, -0.9f + 0.1f * float(frac(rng)), -0.4f);
     const Eigen::Vector3f c(0.2f, 1.3f, 0.6f * float(frac(rng)));
-    Scene scene;
-    scene.models.push_back({"tri", testing::triangle_model(a, b, c), Eigen::Isometry3d::Identity()});
-    RenderRequest req;
-    req.color = false;
-    req.mask = true;
-    const RenderResult r = shared_renderer().render(scene, cam, req);
+    const cv::Mat mask = render_triangle_mask(a, b, c, cam);
 
     // Reference: cv::projectPoints on the same world points.
     std::vector<cv::Point3d> obj = {{a.x(), a.y(), a.z()}, {b.x(), b.y(), b.z()}, {c.x(), c.y(), c.z()}};
@@ -96,13 +102,13 @@ TEST(ProjectionExactness, PinholeMatchesProjectPointsAtManySubpixelOffsets) {
                       cv::Mat(), img);
     std::array<Eigen::Vector2d, 3> tri;
     for (int i = 0; i < 3; ++i) tri[i] = {img[i].x, img[i].y};
-    const Disagreement d = compare(r.mask, tri);
+    const Disagreement d = compare(mask, tri);
     worst = std::max(worst, d.max_error_px);
     near_edge += d.near_edge;
     if (trial == 0) {
       // The test can see a half-pixel mistake: the same mask against a reference moved 0.5 px.
-      EXPECT_GT(compare(r.mask, tri, {0.5, 0.0}).max_error_px, 0.3);
-      EXPECT_GT(compare(r.mask, tri, {0.0, 0.5}).max_error_px, 0.3);
+      EXPECT_GT(compare(mask, tri, {0.5, 0.0}).max_error_px, 0.3);
+      EXPECT_GT(compare(mask, tri, {0.0, 0.5}).max_error_px, 0.3);
     }
   }
   RecordProperty("max_error_px", std::to_string(worst));
@@ -120,15 +126,10 @@ TEST(ProjectionExactness, PinholeWithSkewMatchesCameraProject) {
     Camera cam = pinhole_camera(420, 400, 15.0 + 10 * frac(rng), 160.3 + frac(rng), 118.7 + frac(rng));
     const Eigen::Vector3f a(-1.5f, -1.0f, 0.2f), b(1.6f, -0.8f, -0.3f),
         c(0.1f + 0.2f * float(frac(rng)), 1.2f, 0.5f);
-    Scene scene;
-    scene.models.push_back({"tri", testing::triangle_model(a, b, c), Eigen::Isometry3d::Identity()});
-    RenderRequest req;
-    req.color = false;
-    req.mask = true;
-    const RenderResult r = shared_renderer().render(scene, cam, req);
+    const cv::Mat mask = render_triangle_mask(a, b, c, cam);
     std::array<Eigen::Vector2d, 3> tri = {cam.project(a.cast<double>()), cam.project(b.cast<double>()),
                                           cam.project(c.cast<double>())};
-    worst = std::max(worst, compare(r.mask, tri).max_error_px);
+    worst = std::max(worst, compare(mask, tri).max_error_px);
   }
   std::cout << "pinhole with skew: largest disagreement " << worst << " px\n";
   EXPECT_LE(worst, 0.05);
@@ -151,12 +152,7 @@ TEST(ProjectionExactness, TelecentricMatchesAffineFormula) {
     cam.far_mm = 50;
     const Eigen::Vector3f a(-1.4f + 0.05f * float(frac(rng)), -1.0f, 0.2f), b(1.5f, -0.9f, -0.5f),
         c(0.3f, 1.1f + 0.05f * float(frac(rng)), 0.4f);
-    Scene scene;
-    scene.models.push_back({"tri", testing::triangle_model(a, b, c), Eigen::Isometry3d::Identity()});
-    RenderRequest req;
-    req.color = false;
-    req.mask = true;
-    const RenderResult r = shared_renderer().render(scene, cam, req);
+    const cv::Mat mask = render_triangle_mask(a, b, c, cam);
     std::array<Eigen::Vector2d, 3> tri;
     const auto& in = cam.telecentric();
     const Eigen::Vector3f pts[3] = {a, b, c};
@@ -164,7 +160,7 @@ TEST(ProjectionExactness, TelecentricMatchesAffineFormula) {
       const Eigen::Vector3d p = cam.cam_from_world * pts[i].cast<double>();
       tri[i] = {in.sx * p.x() + in.cx, in.sy * p.y() + in.cy};
     }
-    const Disagreement d = compare(r.mask, tri);
+    const Disagreement d = compare(mask, tri);
     worst = std::max(worst, d.max_error_px);
     near_edge += d.near_edge;
   }
