@@ -102,8 +102,9 @@ void report(benchmark::State& state, std::size_t triangles, const std::filesyste
                          benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void BM_LoadGlb(benchmark::State& state) {
-  const auto file = fixture().dir / "sphere.glb";
+// The same model as .glb (tinygltf) and as binary STL (assimp).
+void BM_Load(benchmark::State& state, const char* file_name) {
+  const auto file = fixture().dir / file_name;
   std::size_t triangles = 0;
   for (auto _ : state) {
     Model m = load_model(file);
@@ -112,19 +113,8 @@ void BM_LoadGlb(benchmark::State& state) {
   }
   report(state, triangles, file);
 }
-BENCHMARK(BM_LoadGlb)->Unit(benchmark::kMillisecond);
-
-void BM_LoadBinaryStlAssimp(benchmark::State& state) {
-  const auto file = fixture().dir / "sphere.stl";
-  std::size_t triangles = 0;
-  for (auto _ : state) {
-    Model m = load_model(file);
-    triangles = m.triangle_count();
-    benchmark::DoNotOptimize(m);
-  }
-  report(state, triangles, file);
-}
-BENCHMARK(BM_LoadBinaryStlAssimp)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Load, Glb, "sphere.glb")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Load, BinaryStlAssimp, "sphere.stl")->Unit(benchmark::kMillisecond);
 
 void BM_SaveGlb(benchmark::State& state) {
   const Model& model = fixture().model;
