@@ -3,6 +3,7 @@
 // the callback. Errors (loupe::Error) propagate to main(), which prints them.
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <string>
 
 namespace loupe::app {
 
@@ -13,6 +14,10 @@ void add_model_info_command(CLI::App& app);
 void add_stage_command(CLI::App& app);
 void add_camera_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+
+// The subcommand `name` of app that groups several commands (`loupe calib intrinsics`, `loupe calib
+// virtual`, ...), created on first use, so that each command's file adds itself to the group.
+CLI::App& command_group(CLI::App& app, const std::string& name, const std::string& description);
 
 // The repository's assets/ folder: $LOUPE_ASSET_DIR if set, else the one this binary was built
 // from. Used only for defaults; every path can be given on the command line.
