@@ -14,6 +14,14 @@ void add_model_info_command(CLI::App& app);
 void add_stage_command(CLI::App& app);
 void add_camera_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+void add_raycast_command(CLI::App& app);
+void add_features_command(CLI::App& app);
+void add_calib_intrinsics_command(CLI::App& app);
+void add_calib_jacobians_command(CLI::App& app);
+void add_calib_virtual_command(CLI::App& app);
+void add_run_command(CLI::App& app);
+void add_trials_command(CLI::App& app);
+void add_register_command(CLI::App& app);
 
 // The subcommand `name` of app that groups several commands (`loupe calib intrinsics`, `loupe calib
 // virtual`, ...), created on first use, so that each command's file adds itself to the group.

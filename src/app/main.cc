@@ -25,6 +25,14 @@ int main(int argc, char** argv) {
   loupe::app::add_stage_command(app);
   loupe::app::add_camera_command(app);
   loupe::app::add_bench_command(app);
+  loupe::app::add_raycast_command(app);
+  loupe::app::add_features_command(app);
+  loupe::app::add_calib_intrinsics_command(app);
+  loupe::app::add_calib_jacobians_command(app);
+  loupe::app::add_calib_virtual_command(app);
+  loupe::app::add_run_command(app);
+  loupe::app::add_trials_command(app);
+  loupe::app::add_register_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -16,8 +16,20 @@ std::vector<StageGroup> stage_groups(const BenchConfig& config) {
   return groups;
 }
 
+namespace {
+
+// The config with a fault hook in every drive (the world builds its drives from it).
+BenchConfig with_fault_hooks(BenchConfig config, SimulatedFaults& faults) {
+  for (StageConfig& stage : config.stages) {
+    for (AxisConfig& axis : stage.axes) axis.drive.fault = faults.axis_hook(axis.drive.name);
+  }
+  return config;
+}
+
+}  // namespace
+
 SimulatedBench::SimulatedBench(const BenchConfig& config, GlContext* context)
-    : world_(config), stages_(stage_groups(config)) {
+    : world_(with_fault_hooks(config, faults_)), stages_(stage_groups(config)) {
   if (context == nullptr) {
     own_context_ = EglContext::create();
     context = own_context_.get();
@@ -31,6 +43,7 @@ SimulatedBench::SimulatedBench(const BenchConfig& config, GlContext* context)
       }
     }
     cameras_[cam.name] = std::make_unique<SimulatedCamera>(cam.name, world_, *renderer_, options);
+    cameras_[cam.name]->set_fault_hook(faults_.camera_hook(cam.name));
     camera_order_.push_back(cam.name);
   }
 }

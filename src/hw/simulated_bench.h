@@ -11,6 +11,7 @@
 #include "hw/bench.h"
 #include "hw/bench_config.h"
 #include "hw/simulated_camera.h"
+#include "hw/simulated_faults.h"
 #include "hw/simulated_world.h"
 #include "render/gl_context.h"
 #include "render/renderer.h"
@@ -33,12 +34,16 @@ class SimulatedBench : public Bench {
   double settle(double timeout_s = 60.0) override { return world_.settle(timeout_s); }
 
   const SimulatedWorld& world() const { return world_; }
+  // Fault injection (hw/simulated_faults.h): lost frames of a camera, stalled axes.
+  SimulatedFaults& faults() { return faults_; }
+  const SimulatedFaults& faults() const { return faults_; }
   // The zoom lens of a camera (see SimulatedWorld::set_zoom).
   void set_zoom(const std::string& camera, double zoom);
   // The world's truth with what a frame of `camera` was taken with (its id and time).
   nlohmann::json frame_truth(const std::string& camera, const Frame& frame) const;
 
  private:
+  SimulatedFaults faults_;  // before world_: its axes take their hooks from it
   SimulatedWorld world_;
   std::unique_ptr<GlContext> own_context_;
   std::unique_ptr<Renderer> renderer_;

@@ -32,6 +32,11 @@ void SimulatedCamera::rebuild_former() {
 }
 
 Frame SimulatedCamera::grab() {
+  if (fault_ && fault_->frames_to_drop > 0) {
+    --fault_->frames_to_drop;
+    ++fault_->frames_dropped;
+    throw Error("camera '" + name_ + "': frame lost (injected fault on the simulated bench)");
+  }
   const Scene scene = world_.true_scene();
   const Camera& camera = scene.camera(name_);
   RenderRequest request;

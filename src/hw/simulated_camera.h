@@ -6,6 +6,7 @@
 
 #include "hw/camera_device.h"
 #include "hw/image_formation.h"
+#include "hw/simulated_faults.h"
 #include "render/renderer.h"
 
 namespace loupe::hw {
@@ -36,6 +37,10 @@ class SimulatedCamera : public CameraDevice {
   double frame_rate_hz() const override { return frame_rate_hz_; }
   std::optional<Camera> nominal_intrinsics() const override;
 
+  // Fault injection (hw/simulated_faults.h): while the hook has frames to drop, grab() throws
+  // loupe::Error "frame lost" and counts the frame as dropped. Null: none.
+  void set_fault_hook(std::shared_ptr<CameraFaultHook> hook) { fault_ = std::move(hook); }
+
   // The intrinsics changed (zoom): the image formation is rebuilt at the next grab.
   void optics_changed() { former_.reset(); }
 
@@ -57,6 +62,7 @@ class SimulatedCamera : public CameraDevice {
   double gain_db_ = 0.0;
   double frame_rate_hz_ = 10.0;
   std::uint64_t next_frame_id_ = 0;
+  std::shared_ptr<CameraFaultHook> fault_;
 };
 
 }  // namespace loupe::hw

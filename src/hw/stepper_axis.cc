@@ -67,6 +67,12 @@ void StepperAxis::advance(double dt_s) {
 }
 
 void StepperAxis::step(double h) {
+  // An injected stall: the motor holds (the load with it) while the move stays pending, so the
+  // status keeps saying "moving" with the encoder short of the target.
+  if (options_.fault && options_.fault->stalled) {
+    velocity_ = 0.0;  // jammed; stop() or a new target near the motor ends the pending move
+    return;
+  }
   const double remaining = target_ - motor_;
   const double v_cmd = std::clamp(options_.position_gain * remaining, -speed_, speed_);
   velocity_ += (v_cmd - velocity_) * (h / options_.lag_time_s);

@@ -7,10 +7,12 @@
 // What leaves it (status()) is what a real controller reports: the commanded target and the
 // motor-side step count. The load's true position, with its scale error and backlash, is only
 // available through true_position() (the truth API, for tests and reports).
+#include <memory>
 #include <random>
 #include <string>
 
 #include "hw/axis.h"
+#include "hw/simulated_faults.h"
 
 namespace loupe::hw {
 
@@ -26,6 +28,9 @@ struct StepperAxisOptions {
   double min_position = -1e9;     // limit switches (mm or rad)
   double max_position = 1e9;
   double initial_position = 0.0;
+  // Fault injection (hw/simulated_faults.h): while it says stalled, the motor does not move but
+  // the drive keeps reporting the move. Null: no fault can be injected.
+  std::shared_ptr<const AxisFaultHook> fault;
 
   // Throws loupe::Error naming the axis and the bad option.
   void check() const;

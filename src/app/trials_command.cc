@@ -1,0 +1,122 @@
+// `loupe trials --procedure align000 --n N --seed S [--bench FILE] --out DIR`: Monte-Carlo trials
+// (issue 6 §5) of paper 000's alignment on randomised simulated benches (assembly/align000_trial.h:
+// initial poses, part deviations, cameras, axes and noise from each trial's seed), with a progress
+// bar; writes DIR/summary.json (n, success_rate, orientation_error_deg {p50, p95, max},
+// position_error_um {p50, p95, max}, steps {p50, max}, all against the truth) and DIR/report.html.
+// One EGL context serves every trial.
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+#include "app/commands.h"
+#include "assembly/align000_trial.h"
+#include "assembly/monte_carlo.h"
+#include "assembly/trial_statistics.h"
+#include "core/error.h"
+#include "hw/bench_config.h"
+#include "render/egl_context.h"
+
+namespace loupe::app {
+namespace {
+
+struct TrialsArgs {
+  std::string procedure = "align000";
+  int n = 100;
+  std::uint64_t seed = 1;
+  std::filesystem::path bench;
+  std::filesystem::path out;
+  std::string controller = "fast";
+  double rotation_sigma_deg = 0.05;
+  double position_sigma_um = 15.0;
+  bool quiet = false;
+};
+
+void run_align000_trials(const TrialsArgs& a) {
+  const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper000.json" : a.bench;
+  const hw::BenchConfig base = hw::load_bench_config(bench_file);
+  assembly::Align000TrialOptions options;
+  options.procedure = a.controller == "paper" ? assembly::Align000Options::paper() : assembly::Align000Options::fast();
+  options.procedure.keep_snapshots = false;
+  options.procedure.save_snapshot_frames = false;
+  options.initial_rotation_sigma_deg = a.rotation_sigma_deg;
+  options.initial_position_sigma_mm = a.position_sigma_um / 1000.0;
+  options.check();
+  auto context = EglContext::create();
+
+  assembly::MonteCarloOptions mc;
+  mc.trials = a.n;
+  mc.master_seed = a.seed;
+  mc.progress_label = "align000 trials";
+  mc.show_progress = !a.quiet;
+  const auto trials = assembly::run_monte_carlo(
+      [&](int index, std::uint64_t seed) {
+        assembly::Align000Trial trial(base, seed, options, context.get());
+        return assembly::to_trial_record(trial.run(), index);
+      },
+      mc);
+
+  assembly::TrialSummaryOptions so;
+  so.title = "align000: Monte-Carlo trials of paper 000's alignment";
+  so.procedure = "align000";
+  so.fields = assembly::align000_summary_fields();
+  auto field = [](const std::string& scalar, std::vector<std::string> stats, const std::string& label) {
+    assembly::SummaryField f;
+    f.scalar = scalar;
+    f.stats = std::move(stats);
+    f.label = label;
+    return f;
+  };
+  so.fields.push_back(field("lateral_distance_um", {"p50", "p95", "max"}, "lateral distance of the axes (um)"));
+  so.fields.push_back(field("coarse_steps", {"p50", "max"}, "coarse orientation steps"));
+  so.fields.push_back(field("fine_steps", {"p50", "max"}, "fine orientation steps"));
+  so.fields.push_back(field("position_steps", {"p50", "max"}, "position steps"));
+  so.min_success_rate = 1.0;
+  so.extra = {{"seed", a.seed},
+              {"bench", bench_file.string()},
+              {"controller", a.controller},
+              {"initial_rotation_sigma_deg", a.rotation_sigma_deg},
+              {"initial_position_sigma_um", a.position_sigma_um},
+              {"definitions",
+               {{"orientation_error_deg", "max over A's X, Y, Z of |B's rotation relative to A| (truth), end of position alignment"},
+                {"position_error_um", "max over A's X, Y of where B's axis crosses A's top face (truth)"},
+                {"steps", "control cycles of coarse + fine orientation + position alignment"}}}};
+  assembly::write_trials_report(a.out, trials, so);
+  const nlohmann::json s = assembly::trial_summary_json(trials, so);
+  std::cout << "align000: " << trials.size() << " trials, success rate " << s["success_rate"] << "\n"
+            << "  orientation_error_deg " << s["orientation_error_deg"].dump() << "\n"
+            << "  position_error_um " << s["position_error_um"].dump() << "\n"
+            << "  steps " << s["steps"].dump() << "\n"
+            << "summary: " << (a.out / "summary.json").string() << ", report: " << (a.out / "report.html").string() << "\n";
+}
+
+}  // namespace
+
+void add_trials_command(CLI::App& app) {
+  auto args = std::make_shared<TrialsArgs>();
+  CLI::App* cmd = app.add_subcommand("trials", "Monte-Carlo trials of a procedure on randomised simulated benches");
+  cmd->add_option("--procedure", args->procedure, "Which procedure (align000)")
+      ->check(CLI::IsMember({"align000", "peg002"}))
+      ->capture_default_str();
+  cmd->add_option("--n", args->n, "Number of trials")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Master seed (trial k uses a seed derived from it and k)")->capture_default_str();
+  cmd->add_option("--bench", args->bench, "Bench file (default: assets/benches/paper000.json)");
+  cmd->add_option("--out", args->out, "Output folder")->required();
+  cmd->add_option("--controller", args->controller, "align000's controllers: fast or paper")
+      ->check(CLI::IsMember({"fast", "paper"}))
+      ->capture_default_str();
+  cmd->add_option("--rotation-sigma-deg", args->rotation_sigma_deg, "Initial pose spread of each part, per axis (deg)")
+      ->capture_default_str();
+  cmd->add_option("--position-sigma-um", args->position_sigma_um, "Initial position spread of each part, per axis (um)")
+      ->capture_default_str();
+  cmd->add_flag("--quiet", args->quiet, "No progress bar");
+  cmd->callback([args] {
+    if (args->procedure != "align000") {
+      throw Error("loupe trials: --procedure " + args->procedure + " is not part of this build yet (align000 is)");
+    }
+    run_align000_trials(*args);
+  });
+}
+
+}  // namespace loupe::app

@@ -1,0 +1,236 @@
+#pragma once
+// Paper 000's alignment procedure (§IV, Fig. 10) as a step-able state machine on a bench:
+//   measure B (C1: L_br, L_pr, L_qr; C2, C3: B's side lines) -> move B out of view -> refocus C1 on
+//   A -> measure A (C1: groove lines L_ar, region R; C2, C3: A's side lines L_ia4, L_ia5) -> move B
+//   back, refocus C1 on B -> coarse orientation (eqs 7-8, inv(J1), PI) until below the threshold
+//   about each axis -> fine orientation (eqs 9-12, steps of epsilon about Z) -> A's feature lines
+//   (eqs 13-14, V_i') -> position (eq 15, pinv(J3), PI on the manipulator's X, Y) until below the
+//   threshold -> insert about 10 % of B's length.
+//
+// One difference from the paper, forced by the bench: paper 000's platform turns A, so its
+// orientation loop re-measures A while B stays away. assets/benches/paper000.json's platform
+// carries B (on the manipulator), so every orientation cycle must see B: A is measured once
+// (it never moves) and B is brought back before the orientation loop instead of after it.
+// Whichever part the platform carries, the errors are "B minus A" and the platform command's sign
+// follows from which part it carries (tracking/coarse_orientation.h).
+//
+// One step() = one control cycle: command, settle on the bench's clock (Bench::settle, which the
+// simulated bench runs instantly on the wall clock), grab, measure. Where the images of one cycle
+// serve the next stage as well (the cycle that finds the coarse error below the threshold is also
+// fine orientation's first look, and so on), the stages follow each other within the cycle.
+//
+// Safety: every motion goes through the bench's motion layer. A refused motion, a latched fault
+// (contact, emergency stop), an axis that did not reach its target within its time (a stalled
+// stage), a lost frame, a missing feature or a stage that does not converge within its cycle
+// budget fails the procedure with the reason; on_stop() then stops every axis. Everything is
+// logged to the session (ProcedureLog): stages, commands, measurements, estimates (with the
+// truth on the simulated bench, alignment_truth.h).
+#include <Eigen/Core>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "assembly/alignment_truth.h"
+#include "assembly/paper000_features.h"
+#include "assembly/pi_controller.h"
+#include "assembly/procedure.h"
+#include "assembly/session.h"
+#include "core/units.h"
+#include "hw/bench.h"
+#include "hw/bench_config.h"
+#include "tracking/pose_estimation_000.h"
+
+namespace loupe::calib {
+struct CalibrationSet;
+}
+namespace loupe::hw {
+class SimulatedBench;
+}
+
+namespace loupe::assembly {
+
+struct JacobianCalibrationResult;
+
+// What the procedure needs from the calibration set: J1 (rad/rad), J2, J3 (px/mm), V2', V3'.
+struct Align000Calibration {
+  std::optional<Eigen::Matrix3d> j1;
+  std::optional<Eigen::Matrix<double, 2, 3>> j2;
+  std::optional<Eigen::Matrix<double, 4, 3>> j3;
+  std::optional<Eigen::Vector2d> v2_prime, v3_prime;
+
+  // From a calibration set (its "jacobians" entry; zero matrices count as missing).
+  static Align000Calibration from_set(const calib::CalibrationSet& set);
+  // From a Jacobian calibration run's result.
+  static Align000Calibration from_run(const JacobianCalibrationResult& result);
+  // What is missing ("J1", "V2'", ...); empty when complete.
+  std::vector<std::string> missing() const;
+};
+
+struct Align000Options {
+  // Paper 000 §V.C.
+  PiGains orientation_gains{0.18, 0.55};  // Kp1, Ki1
+  PiGains position_gains{0.25, 0.65};     // Kp3, Ki3
+  double coarse_threshold_rad = deg_to_rad(0.1);  // about each axis
+  double fine_epsilon_rad = deg_to_rad(0.03);
+  double position_threshold_mm = 0.002;           // along X and Y
+  // Cycle budgets: a stage that has not converged by then fails the procedure.
+  int max_coarse_cycles = 25;
+  int max_fine_cycles = 20;
+  int max_position_cycles = 25;
+  // Insertion: this fraction of B's length beyond A's top (paper: about 10 % of 30 mm).
+  double insertion_fraction = 0.10;
+  double b_length_mm = 30.0;
+  // Manipulator travel that takes B out of the three views (X, Y; each within the max step).
+  Eigen::Vector2d out_of_view_mm{5.0, 5.0};
+  // A move must end within (distance / speed) * time_factor + time_margin_s of bench time, with
+  // the encoder within target_tolerance_steps steps of the target; otherwise the stage stalled.
+  double move_time_factor = 1.5;
+  double move_time_margin_s = 0.5;
+  double target_tolerance_steps = 1.5;
+  // Fine orientation's sign: the platform turns B about +Z by -sign * dtheta_c1 (eq 12 gives
+  // +eps when a P corner lies in R: P is the counter-clockwise corner, so B must turn clockwise).
+  double fine_sign = 1.0;
+  Paper000Geometry geometry;
+  FeatureMeasureOptions features;
+  tracking::FineOrientationOptions fine;  // epsilon_rad is replaced by fine_epsilon_rad
+  // Keep camera images (with the measured lines drawn) before alignment, after orientation and
+  // after position alignment, for reports (as paper 000 Fig. 14).
+  bool keep_snapshots = true;
+  int snapshot_width_px = 816;
+  // Save those frames into the session as well.
+  bool save_snapshot_frames = true;
+
+  // The paper's gains and thresholds (the defaults above).
+  static Align000Options paper();
+  // A deadbeat controller (Kp 0, Ki 1: each cycle moves by the whole estimated error, the
+  // calibrated Jacobians being the model) with thresholds at what the stages can resolve
+  // (rz: 0.02 deg steps; manipulator: 1 um steps).
+  static Align000Options fast();
+  // Throws loupe::Error naming the bad option.
+  void check() const;
+};
+
+struct Align000Snapshot {
+  std::string camera;
+  std::string moment;  // "before alignment", "after orientation", "after position"
+  cv::Mat image;       // BGR, the measured lines drawn
+};
+
+// Control cycles (step() calls) each stage took part in, and the totals.
+struct Align000Counts {
+  int coarse = 0, fine = 0, position = 0;
+  int control_steps = 0;  // distinct cycles of the servo stages (coarse to position)
+  int fine_rotations = 0;
+};
+
+class Align000Procedure : public Procedure {
+ public:
+  // `bench` and `config` must outlive the procedure; `session` may be null. The calibration is
+  // checked at the first step: without it the procedure refuses to start (fails saying what is
+  // missing). Throws loupe::Error for bad options or a bench without a rotation platform and a
+  // manipulator of three axes, a focus drive for the top camera, or the geometry's cameras.
+  Align000Procedure(hw::Bench& bench, const hw::BenchConfig& config, const Align000Calibration& calibration,
+                    Session* session = nullptr, Align000Options options = {});
+
+  std::string name() const override { return "align000"; }
+
+  const Align000Counts& counts() const { return counts_; }
+  // The true alignment error (simulated bench only) at the end of position alignment, i.e.
+  // before the insertion; nullopt elsewhere or before that.
+  const std::optional<AlignmentError>& final_truth() const { return final_truth_; }
+  // The true error now (simulated bench only).
+  std::optional<AlignmentError> truth_now() const;
+  // The last estimates (deg about the platform's axes; um along the manipulator's X, Y).
+  const Eigen::Vector3d& last_orientation_error_rad() const { return last_rotation_; }
+  const Eigen::Vector2d& last_position_error_mm() const { return last_translation_; }
+  const std::vector<Align000Snapshot>& snapshots() const { return snapshots_; }
+  // Per-cycle history for reports: {"stage", "step", "errors": {...}, "truth": {...}}.
+  const std::vector<nlohmann::json>& history() const { return history_; }
+
+ protected:
+  void do_step() override;
+  void on_stop() override;
+  void on_transition(const std::string& what) override { log_.transition(what); }
+
+ private:
+  enum class Phase { kMeasureB, kMoveOut, kRefocusA, kMeasureA, kMoveBack, kServo, kInsert, kDone };
+  enum class Servo { kCoarse, kFine, kFeatureLines, kPosition };
+  struct Images {
+    std::map<std::string, cv::Mat> by_camera;
+  };
+
+  void check_calibration();
+  Images grab_all();
+  using Lines = std::map<std::string, tracking::ExtractedLine>;
+  Lines measure(const Images& images, const std::vector<PredictedLine>& predicted, const std::string& what);
+  Scene nominal_now() const;
+  std::map<std::string, double> travel() const;
+  // Moves the axes to absolute targets, settles, and checks they got there; throws (failing the
+  // procedure) when not.
+  void move_axes(const std::vector<std::pair<std::string, double>>& targets, const std::string& why);
+  void snapshot(const Images& images, const Lines& lines, const std::string& moment);
+  void log_estimate(const std::string& what, const nlohmann::json& errors, nlohmann::json extra = {});
+  std::optional<nlohmann::json> truth_json() const;
+
+  void measure_b();
+  void move_out();
+  void refocus_a();
+  void measure_a();
+  void move_back();
+  void servo_cycle();
+  bool coarse(const Lines& b);
+  bool fine(const Lines& b);
+  void feature_lines(const Lines& b);
+  bool position(const Lines& b, const Images& images);
+  void insert();
+
+  // The levers (1-based) whose three C1 lines were all found; throws when fewer than at_least.
+  std::vector<int> complete_levers(const Lines& b, int at_least) const;
+  std::vector<tracking::LeverLines> levers(const Lines& b, const std::vector<int>& which) const;
+  std::vector<Line2d> grooves(const std::vector<int>& which) const;
+  const Line2d& line(const Lines& lines, const std::string& name) const;
+
+  hw::Bench& bench_;
+  const hw::BenchConfig& config_;
+  Align000Calibration calibration_;
+  Align000Options options_;
+  ProcedureLog log_;
+  const hw::SimulatedBench* simulated_ = nullptr;  // when the bench is the simulated one (truth)
+
+  std::vector<std::string> platform_axes_, manipulator_axes_;
+  std::string focus_axis_;
+  std::map<std::string, double> initial_;       // every axis's initial position
+  std::map<std::string, double> max_speed_, resolution_;
+  std::string cam1_, cam2_, cam3_;
+  std::string rz_axis_;           // the platform axis nearest Z_w
+  double rz_sign_ = 1.0;          // its direction's sign along Z_w
+  double platform_sign_ = -1.0;   // -1: the platform carries B (moves by -error); +1: it carries A
+  double manipulator_sign_ = -1.0;
+  double v_ref_c2_ = 0.0, v_ref_c3_ = 0.0;  // rows where B's tip meets A's top (side cameras)
+
+  Phase phase_ = Phase::kMeasureB;
+  Servo servo_ = Servo::kCoarse;
+  Lines a_lines_;                           // A's lines (C1 grooves, side lines), measured once
+  cv::Mat region_;                          // R: A's region in C1 (Otsu)
+  Eigen::Vector2d out_from_{0, 0};          // manipulator X, Y before moving out
+  double focus_b_ = 0.0;                    // f1 target with C1 on B's levers
+  std::unique_ptr<PiController> orientation_pi_, position_pi_;
+  Eigen::Vector3d rotation_start_ = Eigen::Vector3d::Zero();
+  Eigen::Vector2d translation_start_ = Eigen::Vector2d::Zero();
+  tracking::FineOrientation last_fine_;
+  std::vector<int> fine_levers_;
+  tracking::FeatureLines lines_c2_, lines_c3_;
+  Eigen::Vector3d last_rotation_ = Eigen::Vector3d::Zero();
+  Eigen::Vector2d last_translation_ = Eigen::Vector2d::Zero();
+  std::optional<AlignmentError> final_truth_;
+  Align000Counts counts_;
+  std::vector<Align000Snapshot> snapshots_;
+  std::vector<nlohmann::json> history_;
+  bool snap_after_orientation_ = false;
+};
+
+}  // namespace loupe::assembly

@@ -1,0 +1,65 @@
+#include "assembly/monte_carlo.h"
+
+#include <exception>
+#include <memory>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "core/progress.h"
+
+namespace loupe::assembly {
+
+namespace {
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+}  // namespace
+
+std::uint64_t trial_seed(std::uint64_t master_seed, int index) {
+  // Two rounds: the master seed is mixed first, so nearby master seeds give unrelated sequences.
+  return splitmix64(splitmix64(master_seed) ^ (static_cast<std::uint64_t>(index) * 0xD1B54A32D192ED03ull));
+}
+
+std::vector<TrialRecord> run_monte_carlo(const TrialFunction& trial, const MonteCarloOptions& options) {
+  if (options.trials < 0) throw Error("monte carlo: trials = " + std::to_string(options.trials) + " (must be >= 0)");
+  if (!trial) throw Error("monte carlo: no trial function");
+  std::unique_ptr<ProgressBar> bar;
+  if (options.show_progress) bar = std::make_unique<ProgressBar>(options.progress_label, options.trials);
+  std::vector<TrialRecord> records;
+  records.reserve(static_cast<std::size_t>(options.trials));
+  int failures = 0;
+  for (int i = 0; i < options.trials; ++i) {
+    const std::uint64_t seed = trial_seed(options.master_seed, i);
+    TrialRecord record;
+    try {
+      record = trial(i, seed);
+      if (!record.success && record.failure_reason.empty()) record.failure_reason = "failed (no reason given)";
+    } catch (const std::exception& e) {
+      record = TrialRecord{};
+      record.success = false;
+      record.failure_reason = std::string("exception: ") + e.what();
+    } catch (...) {
+      record = TrialRecord{};
+      record.success = false;
+      record.failure_reason = "exception: (not a std::exception)";
+    }
+    record.index = i;
+    record.seed = seed;
+    if (!record.success) {
+      ++failures;
+      LOUPE_LOG(kDebug, "trial " << i << " (seed " << seed << ") failed: " << record.failure_reason);
+    }
+    if (options.on_trial) options.on_trial(record);
+    records.push_back(std::move(record));
+    if (bar) bar->advance(1, failures > 0 ? std::to_string(failures) + " failed" : "");
+  }
+  if (bar) bar->finish();
+  return records;
+}
+
+}  // namespace loupe::assembly

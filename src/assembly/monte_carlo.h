@@ -1,0 +1,38 @@
+#pragma once
+// A generic Monte-Carlo runner (issue 6 §5): runs N trials of a function of (index, seed), with
+// a progress bar, seeds derived reproducibly from one master seed, and a trial that throws
+// recorded as failed with its reason instead of ending the run. What a trial does (randomise a
+// bench, run a procedure, measure against the truth) is the caller's; trial_statistics.h
+// summarises the records.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "assembly/trial_statistics.h"
+
+namespace loupe::assembly {
+
+// The seed of trial `index`: SplitMix64 of the master seed and the index. It depends on nothing
+// else (not on N, nor on the order trials run in), so trial 17 of a run of 100 is trial 17 of a
+// run of 1000, and one trial can be re-run alone from its seed.
+std::uint64_t trial_seed(std::uint64_t master_seed, int index);
+
+using TrialFunction = std::function<TrialRecord(int index, std::uint64_t seed)>;
+
+struct MonteCarloOptions {
+  int trials = 100;
+  std::uint64_t master_seed = 1;
+  std::string progress_label = "trials";
+  bool show_progress = true;  // a core/progress.h bar on stderr
+  // Called after each trial with its record (e.g. to log it or write it to a session).
+  std::function<void(const TrialRecord&)> on_trial;
+};
+
+// Runs trials 0 .. trials-1 in order. Each record's index and seed are set by the runner (the
+// function's values are overwritten). A trial that throws gives a failed record whose reason is
+// "exception: <what>"; a failed record without a reason gets "failed (no reason given)". Throws
+// loupe::Error for trials < 0 or an empty function.
+std::vector<TrialRecord> run_monte_carlo(const TrialFunction& trial, const MonteCarloOptions& options);
+
+}  // namespace loupe::assembly
