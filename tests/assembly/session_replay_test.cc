@@ -10,34 +10,17 @@
 #include <fstream>
 #include <sstream>
 
+#include "assembly/test_folders.h"
 #include "core/error.h"
 
 namespace loupe::assembly {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path test_root() { return fs::temp_directory_path() / ("loupe_replay_test_" + std::to_string(::getpid())); }
+using testing::fresh_dir;
+using testing::test_root;
+using testing::read_all;
 
-// Removes this process's folders at exit (keeps them when LOUPE_KEEP_TEST_OUTPUT is set).
-struct RemoveTestRoot {
-  ~RemoveTestRoot() {
-    std::error_code ec;
-    if (!std::getenv("LOUPE_KEEP_TEST_OUTPUT")) fs::remove_all(test_root(), ec);
-  }
-} remove_test_root;
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = test_root() / name;
-  fs::remove_all(dir);
-  return dir;
-}
-
-std::string read_all(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 void write_all(const fs::path& file, const std::string& text) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);

@@ -15,6 +15,7 @@
 
 #include "assembly/procedure.h"
 #include "assembly/session_replay.h"
+#include "assembly/test_folders.h"
 #include "core/error.h"
 
 namespace loupe::assembly {
@@ -26,21 +27,9 @@ fs::path source_dir() {
   return dir ? fs::path(dir) : fs::path();
 }
 
-fs::path test_root() { return fs::temp_directory_path() / ("loupe_session_test_" + std::to_string(::getpid())); }
-
-// Removes this process's folders at exit (keeps them when LOUPE_KEEP_TEST_OUTPUT is set).
-struct RemoveTestRoot {
-  ~RemoveTestRoot() {
-    std::error_code ec;
-    if (!std::getenv("LOUPE_KEEP_TEST_OUTPUT")) fs::remove_all(test_root(), ec);
-  }
-} remove_test_root;
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = test_root() / name;
-  fs::remove_all(dir);
-  return dir;
-}
+using testing::fresh_dir;
+using testing::read_all;
+using testing::test_root;
 
 std::vector<std::string> lines_of(const fs::path& file) {
   std::ifstream in(file);
@@ -49,12 +38,6 @@ std::vector<std::string> lines_of(const fs::path& file) {
   return out;
 }
 
-std::string read_all(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 TEST(Session, WritesOneJsonObjectPerLineAsItGoes) {
   const fs::path dir = fresh_dir("lines");
