@@ -9,12 +9,16 @@ packages=(
   # libraries
   libeigen3-dev libopencv-dev nlohmann-json3-dev libcli11-dev
   libtinygltf-dev libstb-dev libassimp-dev
+  # ray casting (Embree 3)
+  libembree-dev
   # GenICam cameras (Aravis; its pkg-config file needs libusb's) and its tools (the fake GigE camera)
   libaravis-dev libusb-1.0-0-dev aravis-tools
   # OpenGL: headers, glvnd, Mesa's EGL/GLX and llvmpipe for machines without a GPU, GLFW
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libglfw3-dev
   # tests and benchmarks; a virtual display for the window tests
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+  # OpenCV's sample images (the intrinsics calibration is checked against them)
+  opencv-doc
 )
 
 missing=()

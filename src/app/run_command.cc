@@ -14,6 +14,7 @@
 
 #include "app/commands.h"
 #include "assembly/align000_trial.h"
+#include "assembly/peg002_trial.h"
 #include "assembly/report_data.h"
 #include "assembly/session.h"
 #include "assembly/session_replay.h"
@@ -31,6 +32,7 @@ struct RunArgs {
   std::uint64_t seed = 1;
   std::filesystem::path bench;
   std::string controller = "fast";
+  double um_per_px = 3.0;  // peg002: CCD-3's resolution
 };
 
 std::string fixed(double v, int digits) {
@@ -156,19 +158,76 @@ assembly::ProcedureSummary run_align000(const RunArgs& a, const hw::BenchConfig&
   return summary;
 }
 
+// Paper 002's peg-in-hole: the procedure (its own intrinsics and virtual calibration in phase 3),
+// its part of the report. Returns its summary.
+assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& base, assembly::RunReport& report) {
+  const std::filesystem::path session_dir = a.out / "peg002_session";
+  assembly::Peg002TrialOptions options;
+  options.um_per_px = a.um_per_px;
+  options.check();
+  assembly::ProcedureSummary summary;
+  summary.procedure = "peg002";
+  assembly::Peg002Outcome outcome;
+  {
+    assembly::SessionOptions so;
+    so.overwrite = true;
+    assembly::Session session(session_dir, so);
+    session.copy_bench_file(base.file);
+    assembly::Peg002Trial trial(base, a.seed, options, nullptr, &session);
+    session.set_bench_clock([&trial] { return trial.bench().world().clock().now_s(); });
+    struct ForgetClock {
+      assembly::Session& s;
+      ~ForgetClock() { s.set_bench_clock(nullptr); }
+    } forget_clock{session};
+    std::cerr << "peg002: running the peg-in-hole procedure on the simulated bench (seed " << a.seed << ", CCD-3 at "
+              << a.um_per_px << " um/px)\n";
+    outcome = trial.run();
+    session.close();
+  }
+  summary.success = outcome.success;
+  summary.reason = outcome.reason;
+  summary.stage_steps = {{"align X", outcome.counts.align_x}, {"align Z", outcome.counts.align_z}};
+  if (outcome.at_insertion) {
+    summary.final_errors.push_back({"lateral_error_um", 1000 * outcome.at_insertion->lateral_mm()});
+    summary.final_errors.push_back({"dx_um", 1000 * outcome.at_insertion->tip_in_hole_mm.x()});
+    summary.final_errors.push_back({"dz_um", 1000 * outcome.at_insertion->tip_in_hole_mm.z()});
+  }
+  if (outcome.registration_error_px) summary.final_errors.push_back({"registration_error_px", *outcome.registration_error_px});
+  summary.extra = outcome.to_json();
+  summary.extra["session"] = session_dir.string();
+  const assembly::SessionLog log = assembly::read_session(session_dir);
+  for (auto& plot : assembly::stage_plots_from_session(log, "peg002")) report.plots.push_back(plot);
+  report.notes.push_back("peg002 (paper 002, §II.B, §VI) on the simulated bench '" + base.name + "', seed " +
+                         std::to_string(a.seed) + ", CCD-3 at " + fixed(a.um_per_px, 1) +
+                         " um/px. Errors are the hole centre minus the peg's tip (world X, Z); the final ones are the "
+                         "world's truth when the insertion started: the tip against the hole axis.");
+  std::cout << "peg002: " << (outcome.success ? "inserted" : "FAILED") << " (align X " << outcome.counts.align_x
+            << ", align Z " << outcome.counts.align_z << " cycles; " << outcome.procedure_steps << " procedure steps)\n";
+  if (!outcome.success) std::cout << "  reason: " << outcome.reason << "\n";
+  if (outcome.at_insertion) {
+    std::cout << "  lateral error at insertion vs truth: " << fixed(1000 * outcome.at_insertion->lateral_mm(), 2) << " um\n";
+  }
+  if (outcome.registration_error_px) {
+    std::cout << "  registration error vs truth: " << fixed(*outcome.registration_error_px, 2) << " px\n";
+  }
+  return summary;
+}
+
 void run(const RunArgs& a) {
   const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper000.json" : a.bench;
-  if (a.procedure == "peg002") {
-    throw Error("loupe run: --procedure peg002 is not part of this build yet (align000 is)");
-  }
   std::filesystem::create_directories(a.out);
   assembly::RunReport report;
   report.title = "loupe run";
-  const hw::BenchConfig base = hw::load_bench_config(bench_file);
-  report.procedures.push_back(run_align000(a, base, report));
+  if (a.procedure == "peg002") {
+    const std::filesystem::path peg_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper002.json" : a.bench;
+    report.procedures.push_back(run_peg002(a, hw::load_bench_config(peg_file), report));
+  } else {
+    const hw::BenchConfig base = hw::load_bench_config(bench_file);
+    report.procedures.push_back(run_align000(a, base, report));
+  }
   if (a.procedure == "all") {
-    report.notes.push_back("peg002 (paper 002) is not part of this build's `loupe run` yet: only align000 ran.");
-    std::cout << "peg002: not run (not part of this build yet)\n";
+    // --bench is align000's; peg002 runs on paper 002's bench.
+    report.procedures.push_back(run_peg002(a, hw::load_bench_config(default_asset_dir() / "benches" / "paper002.json"), report));
   }
   assembly::write_run_report(a.out, report);
   std::cout << "report: " << (a.out / "report.html").string() << ", summary: " << (a.out / "summary.json").string()
@@ -190,7 +249,11 @@ void add_run_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed of the simulated bench (parts, cameras, noise, initial poses)")
       ->capture_default_str();
-  cmd->add_option("--bench", args->bench, "Bench file (default: assets/benches/paper000.json)");
+  cmd->add_option("--bench", args->bench,
+                  "Bench file (default: assets/benches/paper000.json; paper002.json for --procedure peg002)");
+  cmd->add_option("--um-per-px", args->um_per_px, "peg002: CCD-3's resolution (3 to 5 um/px, its zoom range)")
+      ->check(CLI::Range(3.0, 5.0))
+      ->capture_default_str();
   cmd->add_option("--controller", args->controller,
                   "align000's controllers: fast (deadbeat, fine thresholds) or paper (Kp/Ki and thresholds of paper 000)")
       ->check(CLI::IsMember({"fast", "paper"}))

@@ -12,6 +12,7 @@
 
 #include "app/commands.h"
 #include "assembly/align000_trial.h"
+#include "assembly/peg002_trial.h"
 #include "assembly/monte_carlo.h"
 #include "assembly/trial_statistics.h"
 #include "core/error.h"
@@ -31,6 +32,7 @@ struct TrialsArgs {
   double rotation_sigma_deg = 0.05;
   double position_sigma_um = 15.0;
   bool quiet = false;
+  double um_per_px = 3.0;  // peg002: CCD-3's resolution
 };
 
 void run_align000_trials(const TrialsArgs& a) {
@@ -91,17 +93,66 @@ void run_align000_trials(const TrialsArgs& a) {
             << "summary: " << (a.out / "summary.json").string() << ", report: " << (a.out / "report.html").string() << "\n";
 }
 
+// Paper 002's peg-in-hole on randomised simulated benches (assembly/peg002_trial.h): summary.json
+// with n, success_rate, registration_error_px {p50, p95}, lateral_error_um {p50, p95} (the peg's
+// tip against the hole axis when the insertion starts, true), and report.html.
+void run_peg002_trials(const TrialsArgs& a) {
+  const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper002.json" : a.bench;
+  const hw::BenchConfig base = hw::load_bench_config(bench_file);
+  assembly::Peg002TrialOptions options;
+  options.um_per_px = a.um_per_px;
+  options.procedure.save_frames = false;
+  options.check();
+  auto context = EglContext::create();
+  assembly::MonteCarloOptions mc;
+  mc.trials = a.n;
+  mc.master_seed = a.seed;
+  mc.progress_label = "peg002 trials";
+  mc.show_progress = !a.quiet;
+  const auto trials = assembly::run_monte_carlo(
+      [&](int index, std::uint64_t seed) {
+        assembly::Peg002Trial trial(base, seed, options, context.get());
+        return assembly::to_trial_record(trial.run(), index);
+      },
+      mc);
+  assembly::TrialSummaryOptions so;
+  so.title = "peg002: Monte-Carlo trials of paper 002's peg-in-hole";
+  so.procedure = "peg002";
+  so.fields = assembly::peg002_summary_fields();
+  assembly::SummaryField predicted;
+  predicted.scalar = "predicted_lateral_um";
+  predicted.stats = {"p50", "p95", "max"};
+  predicted.label = "predicted lateral error of the go/no-go (um)";
+  so.fields.push_back(predicted);
+  so.min_success_rate = 1.0;
+  so.extra = {{"seed", a.seed},
+              {"bench", bench_file.string()},
+              {"um_per_px", a.um_per_px},
+              {"definitions",
+               {{"registration_error_px", "mean over the rod's and block's feature points of |calibrated projection of the "
+                                          "registered pose - true projection of the true pose| (CCD-3, last registration)"},
+                {"lateral_error_um", "distance of the peg's true tip from the true hole axis when the insertion starts "
+                                     "(or when the procedure stopped in phase 3)"},
+                {"success", "the peg inserted without a contact (a no-go counts as a failure)"}}}};
+  assembly::write_trials_report(a.out, trials, so);
+  const nlohmann::json s = assembly::trial_summary_json(trials, so);
+  std::cout << "peg002: " << trials.size() << " trials at " << a.um_per_px << " um/px, success rate " << s["success_rate"]
+            << "\n  registration_error_px " << s["registration_error_px"].dump() << "\n  lateral_error_um "
+            << s["lateral_error_um"].dump() << "\nsummary: " << (a.out / "summary.json").string()
+            << ", report: " << (a.out / "report.html").string() << "\n";
+}
+
 }  // namespace
 
 void add_trials_command(CLI::App& app) {
   auto args = std::make_shared<TrialsArgs>();
   CLI::App* cmd = app.add_subcommand("trials", "Monte-Carlo trials of a procedure on randomised simulated benches");
-  cmd->add_option("--procedure", args->procedure, "Which procedure (align000)")
+  cmd->add_option("--procedure", args->procedure, "Which procedure (align000 or peg002)")
       ->check(CLI::IsMember({"align000", "peg002"}))
       ->capture_default_str();
   cmd->add_option("--n", args->n, "Number of trials")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--seed", args->seed, "Master seed (trial k uses a seed derived from it and k)")->capture_default_str();
-  cmd->add_option("--bench", args->bench, "Bench file (default: assets/benches/paper000.json)");
+  cmd->add_option("--bench", args->bench, "Bench file (default: assets/benches/paper000.json; paper002.json for peg002)");
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->add_option("--controller", args->controller, "align000's controllers: fast or paper")
       ->check(CLI::IsMember({"fast", "paper"}))
@@ -110,10 +161,14 @@ void add_trials_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--position-sigma-um", args->position_sigma_um, "Initial position spread of each part, per axis (um)")
       ->capture_default_str();
+  cmd->add_option("--um-per-px", args->um_per_px, "peg002: CCD-3's resolution (3 to 5 um/px, its zoom range)")
+      ->check(CLI::Range(3.0, 5.0))
+      ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->callback([args] {
-    if (args->procedure != "align000") {
-      throw Error("loupe trials: --procedure " + args->procedure + " is not part of this build yet (align000 is)");
+    if (args->procedure == "peg002") {
+      run_peg002_trials(*args);
+      return;
     }
     run_align000_trials(*args);
   });

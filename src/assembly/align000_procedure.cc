@@ -83,7 +83,9 @@ Align000Options Align000Options::fast() {
   Align000Options o;
   o.orientation_gains = {0.0, 1.0};
   o.position_gains = {0.0, 1.0};
-  o.coarse_threshold_rad = deg_to_rad(0.012);
+  // Single-frame orientation estimates scatter by about 0.02 deg (line angles to ~0.03 deg): a
+  // tighter threshold would chase noise.
+  o.coarse_threshold_rad = deg_to_rad(0.03);
   o.position_threshold_mm = 0.0006;
   return o;
 }
@@ -101,6 +103,8 @@ void Align000Options::check() const {
   if (!(b_length_mm > 0)) throw Error("align000: b_length_mm must be > 0");
   if (!(move_time_factor >= 1) || !(move_time_margin_s >= 0)) throw Error("align000: move time factor must be >= 1, margin >= 0");
   if (!(target_tolerance_steps >= 0.5)) throw Error("align000: target_tolerance_steps must be >= 0.5");
+  if (!(max_insertion_tilt_deg > 0 && max_insertion_tilt_deg < 10)) throw Error("align000: max_insertion_tilt_deg must be in (0, 10)");
+  shift_search.check();
   if (fine_sign != 1.0 && fine_sign != -1.0) throw Error("align000: fine_sign must be +1 or -1");
   if (geometry.side_cameras.size() != 2) throw Error("align000: the geometry needs exactly two side cameras");
   fine.check();
@@ -217,14 +221,16 @@ Align000Procedure::Images Align000Procedure::grab_all() {
 }
 
 Align000Procedure::Lines Align000Procedure::measure(const Images& images, const std::vector<PredictedLine>& predicted,
-                                                    const std::string& what) {
+                                                    const std::string& what,
+                                                    const std::map<std::string, Eigen::Vector2d>& shifts) {
   Lines found;
   std::string missing;
   nlohmann::json lines = nlohmann::json::object();
   nlohmann::json lines_missed = nlohmann::json::object();
   for (const auto& [cam, image] : images.by_camera) {
-    const auto of_cam = lines_of_camera(predicted, cam);
+    auto of_cam = lines_of_camera(predicted, cam);
     if (of_cam.empty()) continue;
+    if (const auto it = shifts.find(cam); it != shifts.end()) of_cam = shift_predictions(of_cam, it->second);
     for (const MeasuredLine& m : measure_lines(image, of_cam, options_.features)) {
       if (m.found) {
         found[m.predicted.name] = *m.found;
@@ -242,6 +248,24 @@ Align000Procedure::Lines Align000Procedure::measure(const Images& images, const 
   log_.log(record_kind::kMeasurement, {{"what", what}, {"lines", lines}, {"not_found", lines_missed}}, truth_json());
   if (!missing.empty()) throw Error("missing features (" + what + "): " + missing);
   return found;
+}
+
+void Align000Procedure::locate(const Images& images, const std::vector<PredictedLine>& predicted,
+                               const std::string& part, std::map<std::string, Eigen::Vector2d>& shifts) {
+  nlohmann::json found = nlohmann::json::object();
+  for (const auto& [cam, image] : images.by_camera) {
+    auto of_cam = lines_of_camera(predicted, cam);
+    if (of_cam.empty() || shifts.count(cam)) continue;
+    const Eigen::Vector2d camera_shift = shifts_.count(cam) ? shifts_.at(cam) : Eigen::Vector2d::Zero();
+    of_cam = shift_predictions(of_cam, camera_shift);
+    const PredictionShift shift = find_prediction_shift(image, of_cam, options_.shift_search);
+    if (!shift.ok()) throw Error("missing features: could not locate " + part + " in " + cam + ": " + shift.failure);
+    shifts[cam] = camera_shift + shift.shift_px;
+    found[cam] = {{"shift_px", vec_json(shifts[cam])}, {"lines_agreeing", shift.lines_agreeing},
+                  {"lines_searched", shift.lines_searched}, {"rms_px", shift.rms_px}};
+  }
+  log_.log(record_kind::kMeasurement,
+           {{"what", part + " located in each camera (shift from the nominal prediction)"}, {"shifts", found}});
 }
 
 void Align000Procedure::move_axes(const std::vector<std::pair<std::string, double>>& targets, const std::string& why) {
@@ -390,8 +414,9 @@ void Align000Procedure::measure_b() {
   enter_stage("measure B");
   const Images images = grab_all();
   auto predicted = predict_b_lines(nominal_now(), options_.geometry);
+  locate(images, predicted, "B", shifts_);
   std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
-  const Lines b = measure(images, predicted, "B before alignment");
+  const Lines b = measure(images, predicted, "B before alignment", shifts_);
   snapshot(images, b, "before alignment");
   phase_ = Phase::kMoveOut;
 }
@@ -430,8 +455,11 @@ void Align000Procedure::measure_a() {
   enter_stage("measure A");
   const Images images = grab_all();
   const Scene scene = nominal_now();
-  a_lines_ = measure(images, predict_a_lines(scene, options_.geometry), "A (B out of view)");
-  const PredictedCircle contour = predict_a_contour(scene, options_.geometry);
+  const auto predicted = predict_a_lines(scene, options_.geometry);
+  locate(images, predicted, "A", a_shifts_);
+  a_lines_ = measure(images, predicted, "A (B out of view)", a_shifts_);
+  PredictedCircle contour = predict_a_contour(scene, options_.geometry);
+  if (const auto it = a_shifts_.find(cam1_); it != a_shifts_.end()) contour.centre += it->second;
   const cv::Mat& c1 = images.by_camera.at(cam1_);
   const double r = contour.radius_px * 1.15;
   const cv::Rect roi = cv::Rect(static_cast<int>(contour.centre.x() - r), static_cast<int>(contour.centre.y() - r),
@@ -459,7 +487,7 @@ void Align000Procedure::servo_cycle() {
   const Images images = grab_all();
   auto predicted = predict_b_lines(nominal_now(), options_.geometry);
   std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
-  const Lines b = measure(images, predicted, "B");
+  const Lines b = measure(images, predicted, "B", shifts_);
   if (servo_ == Servo::kCoarse) {
     if (!coarse(b)) return;
     servo_ = Servo::kFine;
@@ -646,8 +674,37 @@ void Align000Procedure::insert() {
       if (ax.drive.name == z_axis) z_sign = ax.direction.z() >= 0 ? 1.0 : -1.0;
     }
   }
-  const double from = bench_.motion().status(z_axis).target;
-  move_axes({{z_axis, from - z_sign * depth}}, "insert " + std::to_string(options_.insertion_fraction * 100) + " % of B into A");
+  // Along A's axis as the side cameras see it, not along the manipulator's Z: A stands as its
+  // fixture holds it, and a tilt of 0.1 deg alone would take B 5 um sideways over 3 mm, half
+  // the 10 um clearance. In camera i the image motion J3_i m of a manipulator motion m must run
+  // along A's silhouettes (direction d_i): d_i x (J3_i m) = 0, one row per camera; m is the null
+  // vector of the two rows.
+  auto axis_direction = [&](const std::string& cam) {
+    const std::string i = cam.size() > 1 ? cam.substr(1) : cam;
+    Eigen::Vector2d d1 = line(a_lines_, "L_" + i + "a4").direction(), d2 = line(a_lines_, "L_" + i + "a5").direction();
+    if (d1.dot(d2) < 0) d2 = -d2;
+    return Eigen::Vector2d((d1 + d2).normalized());
+  };
+  auto row = [&](const Eigen::Vector2d& d, const Eigen::Matrix<double, 2, 3>& j) {
+    return Eigen::Vector3d(d.x() * j.row(1).transpose() - d.y() * j.row(0).transpose());
+  };
+  const Eigen::Vector3d r2 = row(axis_direction(cam2_), calibration_.j3->topRows<2>());
+  const Eigen::Vector3d r3 = row(axis_direction(cam3_), calibration_.j3->bottomRows<2>());
+  Eigen::Vector3d m = r2.cross(r3);
+  if (!(std::abs(m.z()) > 1e-12)) throw Error("A's axis seen from the side cameras gives no insertion direction");
+  m /= -z_sign * m.z();  // unit travel down the manipulator's Z
+  const double tilt_deg = rad_to_deg(std::atan(m.head<2>().norm()));
+  if (tilt_deg > options_.max_insertion_tilt_deg) {
+    throw Error("A's axis appears tilted by " + std::to_string(tilt_deg) + " deg from the manipulator's Z (more than " +
+                std::to_string(options_.max_insertion_tilt_deg) + "): refusing to insert");
+  }
+  std::vector<std::pair<std::string, double>> targets;
+  for (int k = 0; k < 3; ++k) {
+    targets.push_back({manipulator_axes_[k], bench_.motion().status(manipulator_axes_[k]).target + depth * m(k)});
+  }
+  log_.log(record_kind::kEstimate, {{"what", "insertion direction (manipulator X, Y, Z per mm down)"},
+                                    {"direction", vec_json(m)}, {"tilt_deg", tilt_deg}});
+  move_axes(targets, "insert " + std::to_string(options_.insertion_fraction * 100) + " % of B into A");
   const auto truth = truth_json();
   log_.log(record_kind::kMeasurement, {{"what", "insertion done"}, {"depth_mm", depth}}, truth);
   phase_ = Phase::kDone;

@@ -5,7 +5,8 @@
 //   back, refocus C1 on B -> coarse orientation (eqs 7-8, inv(J1), PI) until below the threshold
 //   about each axis -> fine orientation (eqs 9-12, steps of epsilon about Z) -> A's feature lines
 //   (eqs 13-14, V_i') -> position (eq 15, pinv(J3), PI on the manipulator's X, Y) until below the
-//   threshold -> insert about 10 % of B's length.
+//   threshold -> insert about 10 % of B's length, along A's axis as C2 and C3 see it (the
+//   paper inserts along the manipulator's Z; its A is vertical on the rotation platform).
 //
 // One difference from the paper, forced by the bench: paper 000's platform turns A, so its
 // orientation loop re-measures A while B stays away. assets/benches/paper000.json's platform
@@ -18,6 +19,10 @@
 // simulated bench runs instantly on the wall clock), grab, measure. Where the images of one cycle
 // serve the next stage as well (the cycle that finds the coarse error below the threshold is also
 // fine orientation's first look, and so on), the stages follow each other within the cycle.
+//
+// The bench file knows the cameras' poses only roughly (tens of pixels at 2.3 um/px): the first
+// look locates B in each camera (prediction_shift.h), and every search of B after it uses the
+// nominal predictions shifted by that camera's shift; A's first look adds A's own (small) shift.
 //
 // Safety: every motion goes through the bench's motion layer. A refused motion, a latched fault
 // (contact, emergency stop), an axis that did not reach its target within its time (a stalled
@@ -36,6 +41,7 @@
 
 #include "assembly/alignment_truth.h"
 #include "assembly/paper000_features.h"
+#include "assembly/prediction_shift.h"
 #include "assembly/pi_controller.h"
 #include "assembly/procedure.h"
 #include "assembly/session.h"
@@ -83,6 +89,9 @@ struct Align000Options {
   int max_position_cycles = 25;
   // Insertion: this fraction of B's length beyond A's top (paper: about 10 % of 30 mm).
   double insertion_fraction = 0.10;
+  // B goes in along A's axis as the side cameras see it; a larger apparent tilt than this stops
+  // the procedure instead (something is wrong with A or with the measurement).
+  double max_insertion_tilt_deg = 1.0;
   double b_length_mm = 30.0;
   // Manipulator travel that takes B out of the three views (X, Y; each within the max step).
   Eigen::Vector2d out_of_view_mm{5.0, 5.0};
@@ -96,6 +105,7 @@ struct Align000Options {
   double fine_sign = 1.0;
   Paper000Geometry geometry;
   FeatureMeasureOptions features;
+  ShiftSearchOptions shift_search;        // the first look at each camera (prediction_shift.h)
   tracking::FineOrientationOptions fine;  // epsilon_rad is replaced by fine_epsilon_rad
   // Keep camera images (with the measured lines drawn) before alignment, after orientation and
   // after position alignment, for reports (as paper 000 Fig. 14).
@@ -166,7 +176,14 @@ class Align000Procedure : public Procedure {
   void check_calibration();
   Images grab_all();
   using Lines = std::map<std::string, tracking::ExtractedLine>;
-  Lines measure(const Images& images, const std::vector<PredictedLine>& predicted, const std::string& what);
+  // Finds each camera's prediction shift (prediction_shift.h) from `part`'s lines at its first
+  // look, on top of the shifts already in `shifts` (B's are the camera's; A's add its own small
+  // deviation from the nominal scene to them).
+  void locate(const Images& images, const std::vector<PredictedLine>& predicted, const std::string& part,
+              std::map<std::string, Eigen::Vector2d>& shifts);
+  // Searches the predictions, shifted by `shifts` (per camera).
+  Lines measure(const Images& images, const std::vector<PredictedLine>& predicted, const std::string& what,
+                const std::map<std::string, Eigen::Vector2d>& shifts);
   Scene nominal_now() const;
   std::map<std::string, double> travel() const;
   // Moves the axes to absolute targets, settles, and checks they got there; throws (failing the
@@ -214,6 +231,8 @@ class Align000Procedure : public Procedure {
 
   Phase phase_ = Phase::kMeasureB;
   Servo servo_ = Servo::kCoarse;
+  std::map<std::string, Eigen::Vector2d> shifts_;    // B's per camera (px), from locate()
+  std::map<std::string, Eigen::Vector2d> a_shifts_;  // A's
   Lines a_lines_;                           // A's lines (C1 grooves, side lines), measured once
   cv::Mat region_;                          // R: A's region in C1 (Otsu)
   Eigen::Vector2d out_from_{0, 0};          // manipulator X, Y before moving out

@@ -32,7 +32,8 @@ hw::BenchConfig align000_trial_bench(const hw::BenchConfig& base, std::uint64_t 
   std::uint64_t k = 0;
   for (auto& cam : c.cameras) {
     if (cam.imaging.is_null()) cam.imaging = nlohmann::json::object();
-    cam.imaging["seed"] = seed * 16 + (++k);
+    // Bench files take seeds below 2^53; Monte-Carlo seeds use all 64 bits.
+    cam.imaging["seed"] = (seed % (std::uint64_t{1} << 48)) * 16 + (++k);
   }
   return c;
 }

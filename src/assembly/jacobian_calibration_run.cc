@@ -56,6 +56,7 @@ void JacobianCalibrationOptions::check() const {
   if (!(take_up_rad >= 0.0) || !(take_up_mm >= 0.0)) throw Error("jacobian calibration: take-up must be >= 0");
   if (geometry.side_cameras.size() != 2) throw Error("jacobian calibration: needs exactly two side cameras");
   estimator.check();
+  shift_search.check();
 }
 
 JacobianCalibrationRun::JacobianCalibrationRun(hw::Bench& bench, const hw::BenchConfig& config,
@@ -121,8 +122,20 @@ JacobianCalibrationRun::Measurement JacobianCalibrationRun::measure() {
   Measurement out;
   for (const std::string& cam : cameras) {
     const hw::Frame frame = bench_.camera(cam).grab();
+    if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
     ++result_.frames;
-    for (const MeasuredLine& m : measure_lines(frame.image, lines_of_camera(predicted, cam), options_.features)) {
+    const std::vector<PredictedLine> of_cam = lines_of_camera(predicted, cam);
+    if (!result_.shifts.count(cam)) {
+      const PredictionShift shift = find_prediction_shift(frame.image, of_cam, options_.shift_search);
+      if (!shift.ok()) throw Error("could not locate B in " + cam + ": " + shift.failure);
+      LOUPE_LOG(kInfo, "jacobian calibration: B lies (" << shift.shift_px.x() << ", " << shift.shift_px.y()
+                                                        << ") px from its nominal place in " << cam << " ("
+                                                        << shift.lines_agreeing << " of " << shift.lines_searched
+                                                        << " lines agree)");
+      result_.shifts[cam] = shift;
+    }
+    const auto shifted = shift_predictions(of_cam, result_.shifts.at(cam).shift_px);
+    for (const MeasuredLine& m : measure_lines(frame.image, shifted, options_.features)) {
       if (m.found) {
         out.lines[m.predicted.name] = m.found->line;
       } else {

@@ -6,7 +6,9 @@
 //   J2 from the manipulator's moves: the centroid of B's lever corners P_r, Q_r in C1;
 //   J3 from the manipulator's moves: B's silhouette-tip corners (L_ib4 x L_ib_tip, L_ib5 x L_ib_tip,
 //      averaged) in C2 and C3,
-// with calib/image_jacobians.h. Then, optionally, the validation of §V.B: turn 1 deg about X and
+// with calib/image_jacobians.h. The first measurement locates B in each camera
+// (prediction_shift.h: the bench file's camera poses are off by tens of pixels); every later
+// search uses the nominal prediction shifted by that camera's shift. Then, optionally, the validation of §V.B: turn 1 deg about X and
 // move 150 um along X, and recover both from the images with inv(J1) and pinv(J3).
 //
 // A step-able procedure (assembly/procedure.h): each step() commands one move, or polls a moving
@@ -26,6 +28,7 @@
 #include <vector>
 
 #include "assembly/paper000_features.h"
+#include "assembly/prediction_shift.h"
 #include "assembly/procedure.h"
 #include "calib/image_jacobians.h"
 #include "core/units.h"
@@ -35,7 +38,7 @@
 namespace loupe::assembly {
 
 struct JacobianCalibrationOptions {
-  double rotation_step_rad = deg_to_rad(0.5);
+  double rotation_step_rad = deg_to_rad(1.0);  // line angles are good to ~0.03 deg: steps well above that
   double translation_step_mm = 0.1;
   int moves_per_direction = 3;           // k; >= 2 (the first of each run is not fitted)
   double poll_s = 0.02;                  // bench time waited per step while a stage moves
@@ -47,6 +50,7 @@ struct JacobianCalibrationOptions {
   calib::JacobianEstimateOptions estimator;
   Paper000Geometry geometry;
   FeatureMeasureOptions features;
+  ShiftSearchOptions shift_search;       // the first look at each camera (prediction_shift.h)
   void check() const;  // throws loupe::Error naming the bad option
 };
 
@@ -73,6 +77,8 @@ struct JacobianCalibrationResult {
   std::string optical_axis_note;  // why v2/v3 are missing, if they are
   std::optional<JacobianValidation> rotation_check, translation_check;
   int moves = 0, frames = 0;
+  // Per camera, how far its image of B lay from the nominal prediction at the first look (px).
+  std::map<std::string, PredictionShift> shifts;
   std::vector<std::string> lines_not_found;  // "L_b1 (C1) at move 3: ...", every miss listed
 };
 

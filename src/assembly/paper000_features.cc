@@ -23,6 +23,28 @@ const Datum& datum_of(const SceneModel& sm, const std::string& name) {
   return *d;
 }
 
+// The part of segment p1-p2 inside the camera's image shrunk by `margin` px (Liang-Barsky);
+// nullopt when none of it is.
+std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> clip_to_image(const Eigen::Vector2d& p1, const Eigen::Vector2d& p2,
+                                                                         const Camera& cam, double margin) {
+  const Eigen::Vector2d d = p2 - p1;
+  double t0 = 0.0, t1 = 1.0;
+  const double lo[2] = {margin, margin}, hi[2] = {cam.width - 1 - margin, cam.height - 1 - margin};
+  for (int k = 0; k < 2; ++k) {
+    for (const auto& [q, r] : {std::pair{-d(k), p1(k) - lo[k]}, std::pair{d(k), hi[k] - p1(k)}}) {
+      if (q == 0.0) {
+        if (r < 0.0) return std::nullopt;
+        continue;
+      }
+      const double t = r / q;
+      if (q < 0.0) t0 = std::max(t0, t);
+      else t1 = std::min(t1, t);
+    }
+  }
+  if (t1 <= t0) return std::nullopt;
+  return std::pair{Eigen::Vector2d(p1 + t0 * d), Eigen::Vector2d(p1 + t1 * d)};
+}
+
 }  // namespace
 
 Scene nominal_scene_after(const hw::BenchConfig& config, const std::map<std::string, double>& travel) {
@@ -98,7 +120,9 @@ std::vector<PredictedLine> predict_b_lines(const Scene& scene, const Paper000Geo
     out.push_back(make_line("L_" + i + "b5", cam.name, proj(corners[right], g.b_side_to_z_mm),
                             proj(corners[right], g.b_side_from_z_mm)));
     const Eigen::Vector2d tl = proj(corners[left], 0.0), tr = proj(corners[right], 0.0);
-    out.push_back(make_line("L_" + i + "b_tip", cam.name, lerp(tl, tr, 0.2), lerp(tl, tr, 0.8)));
+    // The tip line is searched on the outer part of the levers' bottom faces: the helix core ends
+    // a little below them in the middle (assets/models/README.md).
+    out.push_back(make_line("L_" + i + "b_tip", cam.name, lerp(tl, tr, g.b_tip_from), lerp(tl, tr, g.b_tip_to)));
   }
   return out;
 }
@@ -125,8 +149,16 @@ std::vector<PredictedLine> predict_a_lines(const Scene& scene, const Paper000Geo
     };
     const double zm = 0.5 * (g.a_side_from_z_mm + g.a_side_to_z_mm);
     const double s = rim(1.0, zm).x() < rim(-1.0, zm).x() ? 1.0 : -1.0;  // s: the left one
-    out.push_back(make_line("L_" + i + "a4", cam.name, rim(s, g.a_side_to_z_mm), rim(s, g.a_side_from_z_mm)));
-    out.push_back(make_line("L_" + i + "a5", cam.name, rim(-s, g.a_side_to_z_mm), rim(-s, g.a_side_from_z_mm)));
+    // As much of each silhouette as the image shows: the longer the segment, the better its angle.
+    for (const auto& [name, side] : {std::pair{"a4", s}, std::pair{"a5", -s}}) {
+      const Eigen::Vector2d top = rim(side, g.a_side_to_z_mm), bottom = rim(side, g.a_side_from_z_mm);
+      const auto clipped = clip_to_image(top, bottom, cam, g.image_margin_px);
+      if (clipped && (clipped->second - clipped->first).norm() > 50.0) {
+        out.push_back(make_line("L_" + i + name, cam.name, clipped->first, clipped->second));
+      } else {
+        out.push_back(make_line("L_" + i + name, cam.name, top, bottom));  // the search says it is outside
+      }
+    }
   }
   return out;
 }
@@ -140,6 +172,13 @@ PredictedCircle predict_a_contour(const Scene& scene, const Paper000Geometry& g)
   c.centre = c1.project(top);
   c.radius_px = (c1.project(top + g.a_outer_radius_mm * cam_x) - c.centre).norm();
   return c;
+}
+
+tracking::LineExtractorOptions FeatureMeasureOptions::default_extractor() {
+  tracking::LineExtractorOptions o;
+  o.canny_low = 10.0;
+  o.canny_high = 25.0;
+  return o;
 }
 
 std::vector<MeasuredLine> measure_lines(const cv::Mat& image, const std::vector<PredictedLine>& predicted,
@@ -167,12 +206,20 @@ std::vector<MeasuredLine> measure_lines(const cv::Mat& image, const std::vector<
     search.angle_tolerance_rad = options.angle_tolerance_rad;
     search.expected_line = p.line;
     search.max_offset_px = options.max_offset_px;
-    search.max_lines = 1;
+    search.max_lines = 4;
     const tracking::LineExtraction ex = tracking::extract_lines(image, search, options.extractor);
-    if (ex.ok()) {
-      m.found = ex.lines.front();
-    } else {
+    const double min_length = options.min_length_fraction * (p.p2 - p.p1).norm();
+    for (const auto& l : ex.lines) {  // nearest the prediction first
+      if ((l.p2 - l.p1).norm() >= min_length) {
+        m.found = l;
+        break;
+      }
+    }
+    if (!ex.ok()) {
       m.failure = p.name + " (" + p.camera + "): " + ex.failure;
+    } else if (!m.found) {
+      m.failure = p.name + " (" + p.camera + "): no segment of at least " + std::to_string(static_cast<int>(min_length)) +
+                  " px (" + std::to_string(static_cast<int>(100 * options.min_length_fraction)) + " % of the predicted one)";
     }
     out.push_back(m);
   }

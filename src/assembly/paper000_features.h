@@ -53,7 +53,12 @@ struct Paper000Geometry {
   double side_edge_from_mm = 0.08, side_edge_to_mm = 0.55;
   // Heights (model z) of the visible part of B's and A's silhouettes in the side cameras.
   double b_side_from_z_mm = 0.3, b_side_to_z_mm = 3.0;
-  double a_side_from_z_mm = 29.3, a_side_to_z_mm = 29.9;
+  // A's are clipped to the image less image_margin_px (the image shows about 1 mm of A).
+  double a_side_from_z_mm = 20.0, a_side_to_z_mm = 29.9;
+  double image_margin_px = 30.0;
+  // The part of B's tip line searched, as fractions of the way from its left to its right
+  // silhouette: the left lever's bottom face, short of the helix core's end in the middle.
+  double b_tip_from = 0.06, b_tip_to = 0.28;
 };
 
 // Predictions in `scene` (typically nominal_scene_after(...)). Throws loupe::Error naming a
@@ -78,7 +83,14 @@ struct FeatureMeasureOptions {
   double roi_margin_px = 45.0;        // around the predicted segment's bounding box
   double angle_tolerance_rad = 4.0 * 3.14159265358979 / 180.0;
   double max_offset_px = 40.0;        // from the predicted line
-  tracking::LineExtractorOptions extractor;
+  // A found segment must be at least this fraction of the predicted one: a short piece (a blurred
+  // corner, the end of another edge) is not the line.
+  double min_length_fraction = 0.4;
+  tracking::LineExtractorOptions extractor = default_extractor();
+  // The line extractor's defaults with lower Canny thresholds (10 / 25): in C1, a lever's edge
+  // over A's out-of-focus top face is a step of only 10-20 grey levels (both faces are bright
+  // metal under the ring light), against about 1.5 grey levels of sensor noise.
+  static tracking::LineExtractorOptions default_extractor();
 };
 
 // Searches each predicted line in `image` (the camera's frame). Lines not found are returned with

@@ -34,6 +34,8 @@ void ImagingOptions::check() const {
   require(finite_non_negative(silhouette_level), "silhouette_level", ">= 0", silhouette_level);
   require(finite_non_negative(ring_light_gain), "ring_light_gain", ">= 0", ring_light_gain);
   require(finite_non_negative(background_level), "background_level", ">= 0", background_level);
+  if (ring_light_distance_mm)
+    require(finite_positive(*ring_light_distance_mm), "ring_light_distance_mm", "> 0", *ring_light_distance_mm);
   if (focus_distance_mm)
     require(std::isfinite(*focus_distance_mm), "focus_distance_mm", "finite", *focus_distance_mm);
   require(finite_positive(f_number), "f_number", "> 0", f_number);
@@ -51,7 +53,7 @@ ImagingOptions imaging_options_from_json(const JsonNode& node) {
   ImagingOptions o;
   static const std::set<std::string> known = {
       "illumination", "back_light_level", "silhouette_level", "ring_light_gain", "background_level",
-      "focus_distance_mm", "defocus", "f_number", "numerical_aperture", "pixel_pitch_um",
+      "ring_light_falloff", "ring_light_distance_mm", "focus_distance_mm", "defocus", "f_number", "numerical_aperture", "pixel_pitch_um",
       "diffraction", "wavelength_nm", "vignetting", "exposure", "full_well_e", "read_noise_e",
       "gain", "black_level_dn", "shot_noise", "read_noise", "lens_distortion", "seed"};
   for (const std::string& key : node.keys())
@@ -72,6 +74,8 @@ ImagingOptions imaging_options_from_json(const JsonNode& node) {
   number("silhouette_level", o.silhouette_level);
   number("ring_light_gain", o.ring_light_gain);
   number("background_level", o.background_level);
+  flag("ring_light_falloff", o.ring_light_falloff);
+  if (auto n = node.find("ring_light_distance_mm")) o.ring_light_distance_mm = n->as_double();
   if (auto n = node.find("focus_distance_mm")) o.focus_distance_mm = n->as_double();
   flag("defocus", o.defocus);
   number("f_number", o.f_number);
@@ -190,6 +194,23 @@ cv::Mat ImageFormer::radiance(const RenderResult& rendering) const {
   cv::Mat grey;
   cv::cvtColor(rendering.color, grey, cv::COLOR_BGR2GRAY);
   grey.convertTo(out, CV_32FC1, options_.ring_light_gain / 255.0);
+  if (options_.ring_light_falloff) {
+    const double focus = focus_mm(rendering);
+    const double light_to_focus = options_.ring_light_distance_mm.value_or(focus);
+    if (light_to_focus > 0.0) {
+      for (int r = 0; r < out.rows; ++r) {
+        const float* z = rendering.depth_mm.ptr<float>(r);
+        const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
+        float* o = out.ptr<float>(r);
+        for (int c = 0; c < out.cols; ++c) {
+          if (!m[c]) continue;
+          // Distance from the light; faces nearer than a tenth of it are clamped (never closer).
+          const double d = std::max(light_to_focus + (z[c] - focus), 0.1 * light_to_focus);
+          o[c] *= static_cast<float>((light_to_focus / d) * (light_to_focus / d));
+        }
+      }
+    }
+  }
   out.setTo(options_.background_level, mask == 0);
   return out;
 }

@@ -13,7 +13,8 @@
 // JSON (e.g. a camera's "imaging" object of a bench file); every key optional, unknown keys are
 // errors, errors name the key:
 //   { "illumination": "back_light" | "ring_light", "back_light_level": 1, "silhouette_level": 0.03,
-//     "ring_light_gain": 1, "background_level": 0.06, "focus_distance_mm": 40, "defocus": true,
+//     "ring_light_gain": 1, "background_level": 0.06, "ring_light_falloff": true,
+//     "ring_light_distance_mm": 45, "focus_distance_mm": 40, "defocus": true,
 //     "f_number": 8, "numerical_aperture": 0.03, "pixel_pitch_um": 3.45, "diffraction": true,
 //     "wavelength_nm": 550, "vignetting": 0.25, "exposure": 0.75, "full_well_e": 15000,
 //     "read_noise_e": 10, "gain": 1, "black_level_dn": 0, "shot_noise": true, "read_noise": true,
@@ -46,6 +47,12 @@ struct ImagingOptions {
   double silhouette_level = 0.03;   // back light: parts are opaque; stray front light is left
   double ring_light_gain = 1.0;     // ring light: radiance = gain * grey(rendered colour) / 255
   double background_level = 0.06;   // ring light: radiance where no part is
+  // The ring light is a near source: irradiance falls with the inverse square of its distance, so
+  // a face 4.5 mm below the focal plane of a 45 mm working distance gets 17 % less light. This
+  // distance is the light's from the focal plane (mm); unset: the focus distance (the light sits at
+  // the objective, or at a pinhole camera's centre). Faces in the focal plane keep the gain above.
+  bool ring_light_falloff = true;
+  std::optional<double> ring_light_distance_mm;
 
   // Along the camera's z axis (mm). Unset: autofocus on the median depth of the parts in view
   // (ring light) or of their outlines (back light).

@@ -23,9 +23,8 @@ fs::path source_dir() {
   return dir != nullptr ? fs::path(dir) : fs::path(LOUPE_SOURCE_DIR_FALLBACK);
 }
 
-// DISABLED (2026-12-14, issue 4/6): fails on the simulated paper-000 bench because the predicted
-// search regions of some lines (C1 lever edges, C3 side silhouettes) hold no edge or the wrong one;
-// see the issue notes. Re-enable once assembly/paper000_features.cc predicts them right.
+// DISABLED (2026-12-17, issue 6): `loupe run` calibrates and aligns on the paper-000 bench, but the
+// insertion touches A's groove wall (see Align000OnTheBench's disabled test), so it exits non-zero.
 TEST(RunCli, DISABLED_Align000CalibratesAlignsAndReports) {
   const fs::path out = fs::temp_directory_path() / ("loupe_run_cli_" + std::to_string(::getpid()));
   fs::remove_all(out);

@@ -153,7 +153,8 @@ TEST_F(Align000StateMachine, MissingFeaturesStopItSafelyWithTheReasonLogged) {
     EXPECT_EQ(p.step(), ProcedureState::kFailed);
     EXPECT_EQ(p.stage(), "measure B");
     EXPECT_NE(p.reason().find("missing features"), std::string::npos) << p.reason();
-    EXPECT_NE(p.reason().find("L_2b4"), std::string::npos) << p.reason();  // side lines are required
+    // Blank frames: B cannot even be located, and the reason says where.
+    EXPECT_NE(p.reason().find("could not locate B in C1"), std::string::npos) << p.reason();
     EXPECT_FALSE(any_axis_moved());
     EXPECT_FALSE(bench_->motion().any_moving());
   }

@@ -220,6 +220,30 @@ TEST(ImageFormation, RingLightShadingFollowsTheColour) {
   EXPECT_NEAR(image.at<std::uint8_t>(kH / 2, 120), o.background_level * o.exposure * 255, 1.0);
 }
 
+TEST(ImageFormation, RingLightFallsOffWithTheSquareOfTheDistanceFromTheLight) {
+  ImagingOptions o = quiet_options();
+  o.defocus = false;
+  o.focus_distance_mm = 45.5;
+  o.ring_light_falloff = true;
+  RenderResult r;
+  paint(r, 20, 100, 45.5f, 200);   // in the focal plane: the gain as calibrated
+  paint(r, 140, 220, 50.0f, 200);  // 4.5 mm behind it (paper 000: A's top under B's levers)
+  const double k = o.exposure * o.ring_light_gain;
+  cv::Mat image = form_image(r, telecentric_camera(), o, 0);
+  EXPECT_NEAR(image.at<std::uint8_t>(kH / 2, 60), 200 * k, 1.0);
+  EXPECT_NEAR(image.at<std::uint8_t>(kH / 2, 180), 200 * k * std::pow(45.5 / 50.0, 2), 1.0);
+  // A light 100 mm from the focal plane: (100 / 104.5)^2.
+  o.ring_light_distance_mm = 100.0;
+  image = form_image(r, telecentric_camera(), o, 0);
+  EXPECT_NEAR(image.at<std::uint8_t>(kH / 2, 180), 200 * k * std::pow(100.0 / 104.5, 2), 1.0);
+  // Off: the colour alone.
+  o.ring_light_falloff = false;
+  image = form_image(r, telecentric_camera(), o, 0);
+  EXPECT_NEAR(image.at<std::uint8_t>(kH / 2, 180), 200 * k, 1.0);
+  o.ring_light_distance_mm = -1.0;
+  EXPECT_THROW(o.check(), Error);
+}
+
 TEST(ImageFormation, VignettingFallsOffRadiallyAsConfigured) {
   ImagingOptions o = quiet_options();
   o.illumination = Illumination::kBackLight;

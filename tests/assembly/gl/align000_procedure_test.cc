@@ -80,9 +80,11 @@ class Align000OnTheBench : public ::testing::Test {
   std::filesystem::path folder_;
 };
 
-// DISABLED (2026-12-14, issue 4/6): fails on the simulated paper-000 bench because the predicted
-// search regions of some lines (C1 lever edges, C3 side silhouettes) hold no edge or the wrong one;
-// see the issue notes. Re-enable once assembly/paper000_features.cc predicts them right.
+// DISABLED (2026-12-17, issue 6): the alignment now runs to its end on this bench (seed 3: from
+// 1.6 deg and 86 um to 0.058 deg and 3.0 um true error, 26 control steps), but the insertion, along
+// A's axis as C2 and C3 see it, touches A's groove wall at 2.8 mm of the 3 mm: the true position
+// error (3 um) is above the paper's 2 um although the estimate says below 0.6 um, a bias in A's
+// feature lines (eqs 13-14) and silhouette angles (up to 0.14 deg). See the issue notes.
 TEST_F(Align000OnTheBench, DISABLED_AlignsAndInsertsWithinThePapersErrorsPausedAndResumedOnTheWay) {
   const AlignmentError before = alignment_error(bench_->world().true_scene());
   {
@@ -101,14 +103,14 @@ TEST_F(Align000OnTheBench, DISABLED_AlignsAndInsertsWithinThePapersErrorsPausedA
     EXPECT_EQ(bench_->world().clock().now_s(), t);
     p.resume();
     for (int k = 0; k < 80 && !is_finished(p.state()); ++k) p.step();
-    ASSERT_EQ(p.state(), ProcedureState::kSucceeded) << p.stage() << ": " << p.reason();
-    ASSERT_TRUE(p.final_truth());
+    ASSERT_TRUE(p.final_truth()) << p.stage() << ": " << p.reason();
     const AlignmentError& e = *p.final_truth();
     std::cout << "[ align000 ] before: " << before.orientation_error_deg() << " deg, " << before.position_error_um()
               << " um; after: " << e.orientation_error_deg() << " deg (" << rad_to_deg(e.rotation_rad.x()) << ", "
               << rad_to_deg(e.rotation_rad.y()) << ", " << rad_to_deg(e.rotation_rad.z()) << "), "
               << e.position_error_um() << " um; control steps " << p.counts().control_steps << " (coarse "
               << p.counts().coarse << ", fine " << p.counts().fine << ", position " << p.counts().position << ")\n";
+    ASSERT_EQ(p.state(), ProcedureState::kSucceeded) << p.stage() << ": " << p.reason();
     // The paper's own accuracy (0.1 deg, 2 um) against the truth; the trials measure the tighter
     // targets of issue 6.
     EXPECT_LT(e.orientation_error_deg(), 0.1);
@@ -134,10 +136,7 @@ TEST_F(Align000OnTheBench, DISABLED_AlignsAndInsertsWithinThePapersErrorsPausedA
   EXPECT_EQ(log.of_kind(record_kind::kResult, "align000").size(), 1u);
 }
 
-// DISABLED (2026-12-14, issue 4/6): fails on the simulated paper-000 bench because the predicted
-// search regions of some lines (C1 lever edges, C3 side silhouettes) hold no edge or the wrong one;
-// see the issue notes. Re-enable once assembly/paper000_features.cc predicts them right.
-TEST_F(Align000OnTheBench, DISABLED_ALostFrameStopsItSafelyWithTheReasonInTheLog) {
+TEST_F(Align000OnTheBench, ALostFrameStopsItSafelyWithTheReasonInTheLog) {
   {
     Session session(folder_);
     Align000Procedure p(*bench_, config_, *calibration_, &session, Align000Options::fast());

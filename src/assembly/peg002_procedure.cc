@@ -1,0 +1,968 @@
+#include "assembly/peg002_procedure.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "core/units.h"
+#include "hw/simulated_bench.h"
+#include "tracking/line_extractor.h"
+#include "tracking/ray_caster.h"
+
+namespace loupe::assembly {
+namespace {
+
+nlohmann::json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+nlohmann::json um_json(const Eigen::Vector3d& v) { return {{"x_um", 1000 * v.x()}, {"y_um", 1000 * v.y()}, {"z_um", 1000 * v.z()}}; }
+
+bool contains(const std::vector<std::string>& list, const std::string& name) {
+  return std::find(list.begin(), list.end(), name) != list.end();
+}
+
+Eigen::Vector3d datum_point(const SceneModel& m, const std::string& datum) {
+  return m.world_from_model * m.model->datum(datum).point;  // Model::datum throws naming it
+}
+
+// Bilinear grey value (0 outside the image).
+double grey_at(const cv::Mat& grey, const Eigen::Vector2d& p) {
+  const int x = static_cast<int>(std::floor(p.x())), y = static_cast<int>(std::floor(p.y()));
+  if (x < 0 || y < 0 || x + 1 >= grey.cols || y + 1 >= grey.rows) return 0.0;
+  const double fx = p.x() - x, fy = p.y() - y;
+  auto g = [&](int xx, int yy) { return static_cast<double>(grey.at<std::uint8_t>(yy, xx)); };
+  return (1 - fy) * ((1 - fx) * g(x, y) + fx * g(x + 1, y)) + fy * ((1 - fx) * g(x, y + 1) + fx * g(x + 1, y + 1));
+}
+
+// A straight edge near a predicted one (p to q): at stations every few px along it, the steepest
+// grey-level change across it within +-max_offset_px of a smoothed image; the stations that agree
+// with the median offset (others see an occluder's edge) fitted with a line. Long, faint and
+// partly hidden edges (the block's, out of focus) come out whole, where a Hough segment gives a
+// piece. Returns the segment (endpoints on the line) or nothing with the reason in `why`.
+std::optional<std::array<Eigen::Vector2d, 2>> fit_edge(const cv::Mat& smooth, const Eigen::Vector2d& p, const Eigen::Vector2d& q,
+                                                       double max_offset_px, double min_step, std::string& why) {
+  const Eigen::Vector2d d = (q - p).normalized(), n(-d.y(), d.x());
+  const double length = (q - p).norm();
+  const int stations = std::clamp(static_cast<int>(length / 6.0), 8, 300);
+  auto at = [&](const Eigen::Vector2d& x) {
+    const int u = static_cast<int>(std::floor(x.x())), v = static_cast<int>(std::floor(x.y()));
+    if (u < 0 || v < 0 || u + 1 >= smooth.cols || v + 1 >= smooth.rows) return std::nan("");
+    const double fu = x.x() - u, fv = x.y() - v;
+    auto g = [&](int a, int b) { return static_cast<double>(smooth.at<float>(b, a)); };
+    return (1 - fv) * ((1 - fu) * g(u, v) + fu * g(u + 1, v)) + fv * ((1 - fu) * g(u, v + 1) + fu * g(u + 1, v + 1));
+  };
+  std::vector<double> offsets, steps;
+  std::vector<Eigen::Vector2d> centres;
+  for (int k = 0; k < stations; ++k) {
+    const Eigen::Vector2d c = p + (length * (k + 0.5) / stations) * d;
+    std::vector<double> g;
+    for (double t = -max_offset_px - 1; t <= max_offset_px + 1 + 1e-9; t += 1.0) g.push_back(at(c + t * n));
+    double best = 0;
+    std::size_t bi = 0;
+    for (std::size_t i = 1; i + 1 < g.size(); ++i) {
+      const double s = std::abs(g[i + 1] - g[i - 1]);
+      if (std::isfinite(s) && s > best) {
+        best = s;
+        bi = i;
+      }
+    }
+    if (bi == 0 || best < min_step) continue;
+    // Sub-pixel: a parabola through the gradient's peak and its neighbours.
+    auto grad = [&](std::size_t i) { return i >= 1 && i + 1 < g.size() ? std::abs(g[i + 1] - g[i - 1]) : 0.0; };
+    const double gm = grad(bi - 1), g0 = grad(bi), gp = grad(bi + 1), den = gm - 2 * g0 + gp;
+    const double shift = std::abs(den) > 1e-12 ? std::clamp(0.5 * (gm - gp) / den, -0.5, 0.5) : 0.0;
+    offsets.push_back(-max_offset_px - 1 + static_cast<double>(bi) + shift);
+    steps.push_back(best);
+    centres.push_back(c);
+  }
+  if (offsets.size() < 8) {
+    why = "only " + std::to_string(offsets.size()) + " of " + std::to_string(stations) + " stations see an edge";
+    return std::nullopt;
+  }
+  std::vector<double> sorted = offsets;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::vector<Eigen::Vector2d> points;
+  for (std::size_t i = 0; i < offsets.size(); ++i) {
+    if (std::abs(offsets[i] - median) <= 3.0) points.push_back(centres[i] + offsets[i] * n);
+  }
+  if (points.size() < 8) {
+    why = "the stations disagree (" + std::to_string(points.size()) + " near the median offset)";
+    return std::nullopt;
+  }
+  Line2d line = Line2d::fit_total_least_squares(points);
+  std::vector<Eigen::Vector2d> inliers;
+  for (const auto& x : points) {
+    if (std::abs(line.signed_distance(x)) <= 1.0) inliers.push_back(x);
+  }
+  if (inliers.size() < 8) {
+    why = "too few stations on one line";
+    return std::nullopt;
+  }
+  line = Line2d::fit_total_least_squares(inliers);
+  return std::array<Eigen::Vector2d, 2>{line.project(inliers.front()), line.project(inliers.back())};
+}
+
+// The camera pose alone, CCD-3's intrinsics held at Zhang's: Gauss-Newton on eq (9)'s normal
+// distances (px) of the image endpoints from the projected model lines, over a twist applied in
+// the camera frame (numeric derivatives; 6 unknowns), with a prior that keeps the pose near the
+// nominal one within its mounting tolerance (one sigma weighs as 1 px of h). Seen from 60 mm, the
+// block's front is nearly flat: a shift across the view and a turn trade against each other
+// (unregularised, 1.8 mm against 30 mrad, 2026-12-17), which would tilt every ray. Returns the
+// rms of h.
+double refine_pose(const calib::LinePairSet& pairs, const PinholeIntrinsics& k, double rotation_sigma_rad,
+                   double position_sigma_mm, Eigen::Isometry3d& cam_from_world) {
+  std::vector<std::array<Eigen::Vector2d, 2>> ideal;  // undistorted normalised endpoints
+  for (const auto& p : pairs.pairs) {
+    std::array<Eigen::Vector2d, 2> e;
+    for (int i = 0; i < 2; ++i) {
+      const double y = (p.image[i].y() - k.cy) / k.fy;
+      e[i] = k.undistort({(p.image[i].x() - k.cx - k.s * y) / k.fx, y});
+    }
+    ideal.push_back(e);
+  }
+  auto residuals = [&](const Eigen::Isometry3d& pose) {
+    Eigen::VectorXd r(2 * static_cast<int>(pairs.pairs.size()));
+    for (std::size_t j = 0; j < pairs.pairs.size(); ++j) {
+      const Eigen::Vector3d a = pose * pairs.pairs[j].model[0], b = pose * pairs.pairs[j].model[1];
+      const Line2d l = Line2d::through_points(a.head<2>() / a.z(), b.head<2>() / b.z());
+      for (int i = 0; i < 2; ++i) r(2 * static_cast<int>(j) + i) = k.fx * l.signed_distance(ideal[j][i]);
+    }
+    return r;
+  };
+  auto moved = [](const Eigen::Isometry3d& pose, const Eigen::Matrix<double, 6, 1>& x) {
+    Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
+    if (x.head<3>().norm() > 0) d.linear() = Eigen::AngleAxisd(x.head<3>().norm(), x.head<3>().normalized()).toRotationMatrix();
+    d.translation() = x.tail<3>();
+    return Eigen::Isometry3d(d * pose);
+  };
+  Eigen::Matrix<double, 6, 1> total = Eigen::Matrix<double, 6, 1>::Zero();  // from the start
+  Eigen::Matrix<double, 6, 1> prior_w;
+  prior_w << Eigen::Vector3d::Constant(1.0 / rotation_sigma_rad), Eigen::Vector3d::Constant(1.0 / position_sigma_mm);
+  for (int it = 0; it < 20; ++it) {
+    const Eigen::VectorXd r0 = residuals(cam_from_world);
+    Eigen::MatrixXd j(r0.size(), 6);
+    for (int c = 0; c < 6; ++c) {
+      Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+      x(c) = c < 3 ? 1e-7 : 1e-6;
+      j.col(c) = (residuals(moved(cam_from_world, x)) - r0) / x(c);
+    }
+    const Eigen::Matrix<double, 6, 6> w = prior_w.cwiseProduct(prior_w).asDiagonal();
+    const Eigen::Matrix<double, 6, 1> step =
+        (j.transpose() * j + w).ldlt().solve(-j.transpose() * r0 - w * total);
+    cam_from_world = moved(cam_from_world, step);
+    total += step;
+    if (step.head<3>().norm() < 1e-10 && step.tail<3>().norm() < 1e-8) break;
+  }
+  const Eigen::VectorXd r = residuals(cam_from_world);
+  return std::sqrt(r.squaredNorm() / static_cast<double>(r.size()));
+}
+
+// The block's edges CCD-3 may see (corner datums; the back edge is outside the frame).
+const std::vector<std::pair<const char*, const char*>>& block_edges() {
+  static const std::vector<std::pair<const char*, const char*>> e = {
+      {"corner_1", "corner_2"}, {"corner_5", "corner_6"}, {"corner_1", "corner_5"}, {"corner_2", "corner_6"},
+      {"corner_1", "corner_4"}, {"corner_2", "corner_3"}};
+  return e;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Calibration, options, truth
+
+std::vector<std::string> Peg002Calibration::missing() const {
+  if (board_views.empty() && !intrinsics) return {"CCD-3 intrinsics (board views or calibrated intrinsics)"};
+  return {};
+}
+
+tracking::SceneRegistrationOptions Peg002Options::default_registration() {
+  tracking::SceneRegistrationOptions o;
+  // Paper 002, eq (15): the rod moves along Z_w and the camera along X_w; the rod's distance
+  // along the view (Y_w) comes from its mounting, which a monocular view measures poorly.
+  o.servo.dof = {true, false, true, false, false, false};
+  // Occlusion by the facing test alone: nothing stands between CCD-3 and the rod's end (the block
+  // is behind it, the gripper below it in the image), and the ray caster's visibility query hung
+  // in Embree's rtcOccluded16 now and then inside the servo (2026-12-17, not understood yet).
+  o.occlusion = tracking::Occlusion::kNone;
+  o.servo.max_iterations = 30;
+  return o;
+}
+
+tracking::MarkerPointsOptions Peg002Options::default_marker_points() {
+  tracking::MarkerPointsOptions o;
+  // The detector finds the corners from the plate's sides even where a jaw hides a corner.
+  o.require_visible = false;
+  // A corner's ray may pass beside the plate's nominal outline by the gripper's mounting error and
+  // the calibration's (~0.1 mm measured): the point on the plate's plane is taken then.
+  o.edge_tolerance_mm = 0.25;
+  return o;
+}
+
+void Peg002Options::check() const {
+  if (ccd1.empty() || ccd2.empty() || ccd3.empty()) throw Error("peg002: camera names must not be empty");
+  if (!(jaw_open_mm > jaw_grip_mm) || !(jaw_grip_mm >= 0)) throw Error("peg002: jaw_open_mm must exceed jaw_grip_mm >= 0");
+  if (!(min_peg_contrast >= 0)) throw Error("peg002: min_peg_contrast must be >= 0");
+  if (!(grip_search_px > 0)) throw Error("peg002: grip_search_px must be > 0");
+  for (const auto& [axis, v] : approach_mm) {
+    if (!std::isfinite(v)) throw Error("peg002: approach_mm." + axis + " is not finite");
+  }
+  if (!(edge_max_offset_px > 0)) throw Error("peg002: edge_max_offset_px must be > 0");
+  if (!(edge_angle_tolerance_deg > 0 && edge_angle_tolerance_deg < 45)) {
+    throw Error("peg002: edge_angle_tolerance_deg must be in (0, 45)");
+  }
+  if (!(min_edge_length_px > 0)) throw Error("peg002: min_edge_length_px must be > 0");
+  if (!(max_calibration_residual_px > 0)) throw Error("peg002: max_calibration_residual_px must be > 0");
+  if (!(max_registration_error_px > 0)) throw Error("peg002: max_registration_error_px must be > 0");
+  if (!(align_tolerance_mm > 0)) throw Error("peg002: align_tolerance_mm must be > 0");
+  if (max_align_cycles < 1) throw Error("peg002: max_align_cycles must be >= 1");
+  if (!(hole_diameter_mm > peg_diameter_mm) || !(peg_diameter_mm > 0)) {
+    throw Error("peg002: hole_diameter_mm must exceed peg_diameter_mm > 0");
+  }
+  if (!(sigma_factor >= 0) || !(marker_sigma_px >= 0)) throw Error("peg002: sigma_factor and marker_sigma_px must be >= 0");
+  if (!(insertion_depth_mm > 0)) throw Error("peg002: insertion_depth_mm must be > 0");
+  if (!(move_time_factor >= 1) || !(move_time_margin_s >= 0)) throw Error("peg002: move time factor must be >= 1, margin >= 0");
+  if (!(target_tolerance_steps >= 0.5)) throw Error("peg002: target_tolerance_steps must be >= 0.5");
+  virtual_calibration.check();
+  if (!(camera_rotation_sigma_deg > 0) || !(camera_position_sigma_mm > 0)) {
+    throw Error("peg002: camera_rotation_sigma_deg and camera_position_sigma_mm must be > 0");
+  }
+  if (!(edge_blur_px >= 0) || !(min_edge_step > 0)) throw Error("peg002: edge_blur_px must be >= 0, min_edge_step > 0");
+  registration.check();
+  if (!(marker_search_px > 0)) throw Error("peg002: marker_search_px must be > 0");
+  marker.check();
+  marker_points.check();
+}
+
+Peg002TruthError peg002_truth_error(const Scene& true_scene, const std::string& rod, const std::string& peg) {
+  const SceneModel& r = true_scene.model(rod);
+  const SceneModel& p = true_scene.model(peg);
+  // The hole frame: the rod's model frame at its hole_centre datum (+Y along the hole axis).
+  const Eigen::Vector3d hole = r.model->datum("hole_centre").point;
+  Peg002TruthError e;
+  e.tip_in_hole_mm = r.world_from_model.inverse() * datum_point(p, "tip") - hole;
+  return e;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Construction
+
+Peg002Procedure::Peg002Procedure(hw::Bench& bench, const hw::BenchConfig& config, Peg002Calibration calibration,
+                                 Session* session, Peg002Options options)
+    : bench_(bench), config_(config), calibration_(std::move(calibration)), options_(std::move(options)),
+      log_(session, *this) {
+  options_.check();
+  if (bench_.simulated()) simulated_ = dynamic_cast<const hw::SimulatedBench*>(&bench_);
+  const hw::StageConfig* carrier = nullptr;
+  const hw::StageConfig* object = nullptr;
+  for (const auto& s : config_.stages) {
+    for (const auto& ax : s.axes) {
+      initial_[ax.drive.name] = ax.drive.initial_position;
+      max_speed_[ax.drive.name] = ax.drive.max_speed;
+      resolution_[ax.drive.name] = ax.drive.resolution;
+    }
+    if (s.role == hw::StageRole::kCarrier && !carrier) carrier = &s;
+    if (s.role == hw::StageRole::kObjectStage && !object) object = &s;
+    if (s.role == hw::StageRole::kGripper && jaws_axis_.empty()) {
+      if (s.axes.size() != 1) throw Error("peg002: the gripper '" + s.name + "' needs one axis (the jaws' opening)");
+      jaws_axis_ = s.axes[0].drive.name;
+    }
+  }
+  if (!carrier) throw Error("peg002: the bench '" + config_.name + "' has no carrier stage");
+  if (!object) throw Error("peg002: the bench '" + config_.name + "' has no object stage");
+  if (jaws_axis_.empty()) throw Error("peg002: the bench '" + config_.name + "' has no gripper");
+  if (carrier->axes.size() != 3) throw Error("peg002: the carrier '" + carrier->name + "' needs 3 axes");
+  for (const std::string& m : {options_.gripper, options_.peg}) {
+    if (!contains(carrier->carries_models, m)) throw Error("peg002: the carrier '" + carrier->name + "' must carry " + m);
+  }
+  if (!contains(carrier->carries_cameras, options_.ccd3)) {
+    throw Error("peg002: the carrier '" + carrier->name + "' must carry the eye-in-hand camera " + options_.ccd3);
+  }
+  for (const std::string& m : {options_.rod, options_.block}) {
+    if (!contains(object->carries_models, m)) throw Error("peg002: the object stage '" + object->name + "' must carry " + m);
+  }
+  // The carrier's axes by the world axis each runs nearest to.
+  std::array<bool, 3> taken{false, false, false};
+  for (const auto& ax : carrier->axes) {
+    if (ax.drive.kind != hw::AxisKind::kTranslation) throw Error("peg002: carrier axis '" + ax.drive.name + "' is not a translation");
+    int k = 0;
+    ax.direction.cwiseAbs().maxCoeff(&k);
+    if (taken[k]) throw Error("peg002: two carrier axes run along the same world axis");
+    taken[k] = true;
+    carrier_axes_[k] = ax.drive.name;
+    carrier_direction_[k] = ax.direction;
+  }
+  for (const auto& ax : object->axes) {
+    if (ax.drive.kind == hw::AxisKind::kTranslation && std::abs(ax.direction.z()) > 0.9) {
+      object_z_axis_ = ax.drive.name;
+      object_z_direction_ = ax.direction;
+    }
+  }
+  if (object_z_axis_.empty()) throw Error("peg002: the object stage '" + object->name + "' has no axis along Z_w");
+  for (const std::string& cam : {options_.ccd1, options_.ccd2, options_.ccd3}) {
+    if (!config_.nominal.has_camera(cam)) throw Error("peg002: the bench has no camera '" + cam + "'");
+  }
+  for (const std::string& m : {options_.rod, options_.block, options_.gripper, options_.peg}) {
+    if (!config_.nominal.has_model(m)) throw Error("peg002: the bench has no model '" + m + "'");
+  }
+  for (const auto& [axis, v] : options_.approach_mm) {
+    if (std::find(carrier_axes_.begin(), carrier_axes_.end(), axis) == carrier_axes_.end()) {
+      throw Error("peg002: approach_mm names '" + axis + "', which is not an axis of the carrier");
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+
+Eigen::Vector3d Peg002Procedure::carrier_displacement() const {
+  Eigen::Vector3d d = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const std::string& a = carrier_axes_[k];
+    d += (bench_.motion().status(a).position - initial_.at(a)) * carrier_direction_[k];
+  }
+  return d;
+}
+
+Eigen::Vector3d Peg002Procedure::object_displacement() const {
+  return (bench_.motion().status(object_z_axis_).position - initial_.at(object_z_axis_)) * object_z_direction_;
+}
+
+Camera Peg002Procedure::ccd3_now() const {
+  Camera c = config_.nominal.camera(options_.ccd3);
+  const Eigen::Vector3d d = carrier_displacement();
+  if (virtual_) {
+    c.intrinsics = options_.hold_intrinsics ? intrinsics_ : virtual_->intrinsics;
+    c.cam_from_world = ccd3_from_world_calibrated_ * Eigen::Translation3d(-(d - carrier_at_calibration_));
+  } else {
+    c.intrinsics = intrinsics_;
+    c.cam_from_world = c.cam_from_world * Eigen::Translation3d(-d);
+  }
+  return c;
+}
+
+Scene Peg002Procedure::believed_scene() const {
+  Scene s = config_.nominal;
+  const Eigen::Vector3d carrier = carrier_displacement(), object = object_displacement();
+  const Eigen::Isometry3d rod_from_block =
+      config_.nominal.model(options_.rod).world_from_model.inverse() * config_.nominal.model(options_.block).world_from_model;
+  for (auto& m : s.models) {
+    if (m.name == options_.gripper || m.name == options_.peg) {
+      m.world_from_model = Eigen::Translation3d(carrier) * m.world_from_model;
+    } else if (m.name == options_.rod || m.name == options_.block) {
+      if (rod_registered_) {
+        const Eigen::Isometry3d rod = Eigen::Translation3d(object - object_at_registration_) * world_from_rod_;
+        m.world_from_model = m.name == options_.rod ? rod : rod * rod_from_block;
+      } else {
+        m.world_from_model = Eigen::Translation3d(object) * m.world_from_model;
+      }
+    }
+  }
+  for (auto& c : s.cameras) {
+    if (c.name == options_.ccd3) c = ccd3_now();
+  }
+  return s;
+}
+
+std::optional<nlohmann::json> Peg002Procedure::truth_json() const {
+  if (!simulated_) return std::nullopt;
+  const Scene truth = simulated_->world().true_scene();
+  const Peg002TruthError e = peg002_truth_error(truth, options_.rod, options_.peg);
+  // The true hole centre minus the true tip (world), under the names the estimates use.
+  const Eigen::Vector3d d = datum_point(truth.model(options_.rod), "hole_centre") - datum_point(truth.model(options_.peg), "tip");
+  return nlohmann::json{{"errors", {{"dx_um", 1000 * d.x()}, {"dy_um", 1000 * d.y()}, {"dz_um", 1000 * d.z()}}},
+                        {"tip_in_hole_um", um_json(e.tip_in_hole_mm)},
+                        {"lateral_um", 1000 * e.lateral_mm()},
+                        {"time_s", simulated_->world().clock().now_s()}};
+}
+
+std::optional<Peg002TruthError> Peg002Procedure::truth_now() const {
+  if (!simulated_) return std::nullopt;
+  return peg002_truth_error(simulated_->world().true_scene(), options_.rod, options_.peg);
+}
+
+std::optional<double> Peg002Procedure::registration_truth_px() const {
+  if (!simulated_ || !rod_registered_) return std::nullopt;
+  const Scene truth = simulated_->world().true_scene();
+  const Camera true_cam = simulated_->world().true_camera(options_.ccd3);
+  const Scene believed = believed_scene();
+  const Camera& cam = believed.camera(options_.ccd3);
+  double sum = 0;
+  int n = 0;
+  auto add = [&](const std::string& model, const std::string& datum) {
+    const Eigen::Vector2d est = cam.project(datum_point(believed.model(model), datum));
+    const Eigen::Vector2d tru = true_cam.project(datum_point(truth.model(model), datum));
+    if (!est.allFinite() || !tru.allFinite()) return;
+    sum += (est - tru).norm();
+    ++n;
+  };
+  // Paper 002 §VI.A(2)'s feature points (the block's front corners, the rod's two horizontal edge
+  // points) and the hole centre.
+  for (const char* d : {"hole_centre", "edge_point_1", "edge_point_2"}) add(options_.rod, d);
+  for (const char* d : {"corner_1", "corner_2", "corner_5", "corner_6"}) add(options_.block, d);
+  if (n == 0) return std::nullopt;
+  return sum / n;
+}
+
+void Peg002Procedure::log_estimate(const std::string& what, const nlohmann::json& errors, nlohmann::json extra) {
+  nlohmann::json payload = extra.is_object() ? extra : nlohmann::json::object();
+  payload["what"] = what;
+  payload["errors"] = errors;
+  const auto truth = truth_json();
+  log_.log(record_kind::kEstimate, payload, truth);
+  nlohmann::json h = {{"stage", stage()}, {"step", steps()}, {"what", what}, {"errors", errors}};
+  if (truth) h["truth"] = *truth;
+  history_.push_back(h);
+}
+
+cv::Mat Peg002Procedure::grab(const std::string& camera) {
+  hw::Frame frame = bench_.camera(camera).grab();  // a lost frame throws, failing the procedure
+  if (frame.image.empty()) throw Error("camera '" + camera + "' delivered an empty frame");
+  cv::Mat grey = tracking::to_grey8(frame.image, "peg002: camera '" + camera + "'");
+  if (options_.save_frames) log_.save_frame(camera, grey, truth_json());
+  return grey;
+}
+
+void Peg002Procedure::move_axes(const std::vector<std::pair<std::string, double>>& targets, const std::string& why) {
+  hw::MotionLayer& motion = bench_.motion();
+  // Long moves go in pieces within each axis's largest step.
+  bool more = true;
+  while (more) {
+    more = false;
+    std::vector<std::pair<std::string, double>> piece;
+    double time_s = 0.0;
+    for (const auto& [axis, target] : targets) {
+      const hw::AxisStatus before = motion.status(axis);
+      const double max_step = motion.limits(axis).max_step;
+      double to = target;
+      if (std::abs(target - before.target) > max_step) {
+        to = before.target + std::copysign(max_step, target - before.target);
+        more = true;
+      }
+      if (to == before.target && std::abs(before.position - to) <= options_.target_tolerance_steps * resolution_.at(axis)) continue;
+      log_.log(record_kind::kCommand, {{"command", "move_to"}, {"axis", axis}, {"from", before.target}, {"to", to}, {"why", why}});
+      try {
+        motion.move_to(axis, to);
+      } catch (const hw::MotionRefused& e) {
+        throw Error("motion refused (" + why + "): " + e.what());
+      }
+      piece.push_back({axis, to});
+      time_s = std::max(time_s, std::abs(to - before.position) / max_speed_.at(axis));
+    }
+    const double timeout_s = time_s * options_.move_time_factor + options_.move_time_margin_s;
+    const double took_s = bench_.settle(timeout_s);
+    motion.poll();
+    if (const auto fault = motion.fault()) throw Error("motion fault (" + why + "): " + *fault);
+    for (const auto& [axis, to] : piece) {
+      const hw::AxisStatus s = motion.status(axis);
+      const double tol = options_.target_tolerance_steps * resolution_.at(axis);
+      if (s.moving || std::abs(s.position - s.target) > tol) {
+        throw Error("axis '" + axis + "' did not reach its target within " + std::to_string(timeout_s) +
+                    " s of bench time (" + why + "): encoder at " + std::to_string(s.position) + ", target " +
+                    std::to_string(s.target) + (s.moving ? ", still reporting motion: stalled?" : ""));
+      }
+    }
+    log_.log(record_kind::kNote, {{"note", "motion done"}, {"why", why}, {"settle_s", took_s}});
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The stages
+
+void Peg002Procedure::do_step() {
+  try {
+    switch (phase_) {
+      case Phase::kGrip:
+        if (const auto m = calibration_.missing(); !m.empty()) {
+          std::string s;
+          for (const auto& x : m) s += (s.empty() ? "" : ", ") + x;
+          throw Error("peg002 cannot start: the calibration lacks " + s);
+        }
+        grip();
+        break;
+      case Phase::kTransport:
+        transport();
+        break;
+      case Phase::kIntrinsics:
+        intrinsics();
+        break;
+      case Phase::kVirtualCalibration:
+        calibrate_virtual();
+        break;
+      case Phase::kAlignX:
+        if (align(0)) phase_ = Phase::kAlignZ;
+        break;
+      case Phase::kAlignZ:
+        if (align(2)) phase_ = Phase::kGoNoGo;
+        break;
+      case Phase::kGoNoGo:
+        go_no_go();
+        break;
+      case Phase::kInsert:
+        insert();
+        break;
+      case Phase::kDone:
+        break;
+    }
+  } catch (...) {
+    // Phase 3's truth at the moment it stopped, for the trial's statistics.
+    if (!final_truth_ && phase_ >= Phase::kAlignX) final_truth_ = truth_now();
+    throw;
+  }
+}
+
+void Peg002Procedure::measure_grip(const std::string& camera, const cv::Mat& image) {
+  const Scene scene = believed_scene();
+  const Camera& cam = scene.camera(camera);
+  const SceneModel& peg = scene.model(options_.peg);
+  const SceneModel& gripper = scene.model(options_.gripper);
+  // The world axis across the peg this camera sees best (CCD-1 from above: X; CCD-2 from the
+  // side: Z): the one of X, Z most perpendicular to the view direction.
+  const Eigen::Vector3d view = cam.cam_from_world.rotation().row(2).transpose();
+  const int w = std::abs(view.x()) < std::abs(view.z()) ? 0 : 2;
+  const Eigen::Vector3d axis_w = Eigen::Vector3d::Unit(w);
+  // The gripper's axis: the sleeve's two silhouette edges over a stretch behind the jaws and the
+  // marker (gripper frame y in [-8, -4] mm: inside CCD-2's frame at the feeding position, clear of
+  // the plate, whose face lies on the sleeve's bottom silhouette for y in [-3.6, -1]).
+  const double r = options_.marker_points.tip_geometry.sleeve_radius_mm;
+  const Eigen::Vector3d tip_g = datum_point(gripper, "tip");
+  const Eigen::Vector2d tip_px = cam.project(tip_g);
+  double sleeve_px = 0.0;
+  Eigen::Vector2d n(0, 0);
+  for (double side : {-1.0, 1.0}) {
+    Eigen::Vector3d a(0, -8.0, 0), b(0, -4.0, 0);
+    a(w) = b(w) = side * r;
+    const Eigen::Vector2d pa = cam.project(gripper.world_from_model * a), pb = cam.project(gripper.world_from_model * b);
+    if (!pa.allFinite() || !pb.allFinite()) throw Error("missing features: the gripper is outside " + camera + "'s view");
+    tracking::LineSearch search;
+    const double m = options_.grip_search_px + 10;
+    search.roi = cv::Rect(cv::Point(static_cast<int>(std::min(pa.x(), pb.x()) - m), static_cast<int>(std::min(pa.y(), pb.y()) - m)),
+                          cv::Point(static_cast<int>(std::max(pa.x(), pb.x()) + m), static_cast<int>(std::max(pa.y(), pb.y()) + m))) &
+                 cv::Rect(0, 0, image.cols, image.rows);
+    search.expected_line = Line2d::through_points(pa, pb);
+    search.expected_angle_rad = search.expected_line->angle();
+    search.angle_tolerance_rad = deg_to_rad(options_.edge_angle_tolerance_deg);
+    search.max_offset_px = options_.grip_search_px;
+    search.max_lines = 1;
+    const tracking::LineExtraction found = tracking::extract_lines(image, search);
+    if (!found.ok()) throw Error("missing features: the gripper sleeve's edge in " + camera + ": " + found.failure);
+    // The measured edge's shift from the predicted one, along the predicted normal, at the tip.
+    n = search.expected_line->normal();
+    const Eigen::Vector2d q = search.expected_line->project(tip_px);
+    sleeve_px += -0.5 * found.lines[0].line.signed_distance(q) * (found.lines[0].line.normal().dot(n) >= 0 ? 1.0 : -1.0);
+  }
+  // The peg's free stretch (from the jaws' end to its tip): contrast and centreline across n.
+  const Eigen::Vector3d peg_tip = datum_point(peg, "tip");
+  const Eigen::Vector2d pb = cam.project(peg_tip);
+  const double depth = (cam.cam_from_world * peg_tip).z();
+  const double radius_px = 0.5 * options_.peg_diameter_mm * cam.pinhole().fx / depth;
+  // At each station the profile across the peg spans the uncalibrated fixed camera's error
+  // (tens of px); the peg is the strongest departure from the profile's median, and its
+  // centreline the contrast's centroid within its radius of that peak.
+  const double search = options_.grip_search_px;
+  double contrast = 0;
+  std::vector<double> ts, offsets;
+  for (int k = 0; k < 15; ++k) {
+    const double t = 0.1 + 0.6 * k / 14.0;
+    const Eigen::Vector2d c = tip_px + t * (pb - tip_px);
+    std::vector<double> xs, gs;
+    for (double x = -search; x <= search; x += 0.5) {
+      xs.push_back(x);
+      gs.push_back(grey_at(image, c + x * n));
+    }
+    std::vector<double> sorted = gs;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    const double bg = sorted[sorted.size() / 2];
+    std::size_t peak = 0;
+    for (std::size_t i = 0; i < gs.size(); ++i) {
+      if (std::abs(gs[i] - bg) > std::abs(gs[peak] - bg)) peak = i;
+    }
+    contrast += std::abs(gs[peak] - bg) / 15.0;
+    // The centroid in a window centred on itself (three passes from the peak), so that the
+    // window's truncation does not pull it towards the sampled peak.
+    double centre = xs[peak];
+    double sw = 0;
+    for (int pass = 0; pass < 3; ++pass) {
+      double swx = 0;
+      sw = 0;
+      for (double x = centre - radius_px - 2; x <= centre + radius_px + 2 + 1e-9; x += 0.25) {
+        const double gv = std::abs(grey_at(image, c + x * n) - bg);
+        sw += gv;
+        swx += gv * x;
+      }
+      if (sw > 0) centre = swx / sw;
+    }
+    if (sw > 0 && std::abs(gs[peak] - bg) >= options_.min_peg_contrast) {
+      ts.push_back(t);
+      offsets.push_back(centre);
+    }
+  }
+  if (contrast < options_.min_peg_contrast || ts.size() < 5) {
+    throw Error("missing features: " + camera + " does not see the peg between the jaws (contrast " +
+                std::to_string(contrast) + " < " + std::to_string(options_.min_peg_contrast) + ")");
+  }
+  // The centreline's offset: the median over the stations (the nominal tip may lie beyond the
+  // real one, so the last stations can miss the peg; its tilt moves it < 0.1 px over the stretch).
+  std::vector<double> sorted_offsets = offsets;
+  std::nth_element(sorted_offsets.begin(), sorted_offsets.begin() + static_cast<long>(sorted_offsets.size() / 2),
+                   sorted_offsets.end());
+  const double peg_px = sorted_offsets[sorted_offsets.size() / 2];
+  // px per mm of world motion along axis_w, across the peg.
+  const double px_per_mm = (cam.project(peg_tip + 0.001 * axis_w) - pb).dot(n) / 0.001;
+  if (!(std::abs(px_per_mm) > 1.0)) throw Error("peg002: " + camera + " does not see the world's " + (w == 0 ? "X" : "Z"));
+  const double offset_mm = (peg_px - sleeve_px) / px_per_mm;
+  grip_offset_mm_(w) = offset_mm;
+  auto truth = truth_json();
+  if (truth) {
+    // The true grip offset: the true tip relative to the true gripper tip, minus the nominal one.
+    const Scene t = simulated_->world().true_scene();
+    const Eigen::Vector3d g = datum_point(t.model(options_.peg), "tip") - datum_point(t.model(options_.gripper), "tip") -
+                              (peg_tip - tip_g);
+    (*truth)["grip_offset_um"] = um_json(g);
+  }
+  log_.log(record_kind::kMeasurement, {{"what", "peg in the jaws"}, {"camera", camera}, {"contrast", contrast},
+                                       {"tip_px", {tip_px.x(), tip_px.y()}}, {"peg_tip_px", {pb.x(), pb.y()}},
+                                       {"normal", {n.x(), n.y()}}, {"px_per_mm", px_per_mm}, {"offsets_px", offsets},
+                                       {"peg_offset_px", peg_px}, {"sleeve_offset_px", sleeve_px},
+                                       {std::string("grip_offset_") + (w == 0 ? "x" : "z") + "_um", 1000 * offset_mm}},
+           truth);
+}
+
+void Peg002Procedure::grip() {
+  enter_stage("grip (eye-to-hand CCD-1, CCD-2)");
+  move_axes({{jaws_axis_, options_.jaw_open_mm}}, "open the jaws");
+  for (const std::string& cam : {options_.ccd1, options_.ccd2}) measure_grip(cam, grab(cam));
+  move_axes({{jaws_axis_, options_.jaw_grip_mm}}, "close the jaws on the peg");
+  phase_ = Phase::kTransport;
+}
+
+void Peg002Procedure::transport() {
+  enter_stage("transport to the approach position");
+  std::vector<std::pair<std::string, double>> targets;
+  for (const std::string& axis : carrier_axes_) {
+    const auto it = options_.approach_mm.find(axis);
+    targets.push_back({axis, it != options_.approach_mm.end() ? it->second : initial_.at(axis)});
+  }
+  move_axes(targets, "carry the peg to the approach position");
+  phase_ = Phase::kIntrinsics;
+}
+
+void Peg002Procedure::intrinsics() {
+  enter_stage("intrinsics (Zhang)");
+  if (!calibration_.board_views.empty()) {
+    const Camera& nominal = config_.nominal.camera(options_.ccd3);
+    zhang_ = calib::calibrate_intrinsics(calibration_.board_views, cv::Size(nominal.width, nominal.height),
+                                         calibration_.intrinsics_options);
+    intrinsics_ = zhang_->intrinsics();
+    log_.log(record_kind::kEstimate, {{"what", "CCD-3 intrinsics (Zhang)"}, {"views", calibration_.board_views.size()},
+                                      {"rms_px", zhang_->rms_px}, {"fx", intrinsics_.fx}, {"fy", intrinsics_.fy},
+                                      {"cx", intrinsics_.cx}, {"cy", intrinsics_.cy}});
+  } else {
+    intrinsics_ = *calibration_.intrinsics;
+    log_.log(record_kind::kNote, {{"note", "CCD-3 intrinsics as given"}, {"fx", intrinsics_.fx}, {"fy", intrinsics_.fy}});
+  }
+  phase_ = Phase::kVirtualCalibration;
+}
+
+void Peg002Procedure::calibrate_virtual() {
+  enter_stage("virtual calibration (step-wise, eqs 9-12)");
+  const cv::Mat image = grab(options_.ccd3);
+  const Scene scene = believed_scene();  // nominal parts, CCD-3 with the Zhang intrinsics
+  const Camera& cam = scene.camera(options_.ccd3);
+  const SceneModel& block = scene.model(options_.block);
+  const SceneModel& rod = scene.model(options_.rod);
+  std::vector<std::pair<std::string, std::array<Eigen::Vector3d, 2>>> edges;
+  for (const auto& [a, b] : block_edges()) {
+    edges.push_back({std::string("block ") + a + "-" + b, {datum_point(block, a), datum_point(block, b)}});
+  }
+  // The rod's two contour generators seen from the camera's nominal centre.
+  {
+    const double r = rod.model->datum("edge_point_2").point.norm();
+    const double length = 2.0 * rod.model->datum("centroid").point.y();
+    const Eigen::Vector3d c = rod.world_from_model.inverse() * cam.cam_from_world.inverse().translation();
+    const double phi = std::atan2(c.z(), c.x()), d = std::hypot(c.x(), c.z());
+    for (int k = 0; k < 2; ++k) {
+      const double th = phi + (k == 0 ? 1.0 : -1.0) * std::acos(r / d);
+      const Eigen::Vector3d p0(r * std::cos(th), 0.0, r * std::sin(th));
+      edges.push_back({"rod silhouette " + std::to_string(k + 1),
+                       {rod.world_from_model * p0, rod.world_from_model * (p0 + Eigen::Vector3d(0, length, 0))}});
+    }
+  }
+  const double margin = 25.0;
+  cv::Mat smooth;
+  image.convertTo(smooth, CV_32F);
+  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), options_.edge_blur_px);
+  calib::LinePairSet pairs;
+  nlohmann::json found = nlohmann::json::array(), missed = nlohmann::json::array();
+  for (const auto& [name, seg] : edges) {
+    // The stretch of the edge inside the image.
+    std::vector<Eigen::Vector2d> in;
+    for (int k = 0; k <= 200; ++k) {
+      const Eigen::Vector2d q = cam.project(seg[0] + (k / 200.0) * (seg[1] - seg[0]));
+      if (q.allFinite() && q.x() > margin && q.y() > margin && q.x() < cam.width - 1 - margin && q.y() < cam.height - 1 - margin) {
+        in.push_back(q);
+      }
+    }
+    if (in.size() < 2 || (in.back() - in.front()).norm() < options_.min_edge_length_px) continue;
+    const Eigen::Vector2d p = in.front(), q = in.back();
+    std::string why;
+    const auto seg_px = fit_edge(smooth, p, q, options_.edge_max_offset_px, options_.min_edge_step, why);
+    if (!seg_px || ((*seg_px)[1] - (*seg_px)[0]).norm() < 0.5 * options_.min_edge_length_px) {
+      missed.push_back({{"edge", name}, {"why", seg_px ? "too short" : why}});
+      continue;
+    }
+    pairs.pairs.push_back({*seg_px, seg});
+    const Line2d predicted = Line2d::through_points(p, q);
+    found.push_back({{"edge", name}, {"p1", {(*seg_px)[0].x(), (*seg_px)[0].y()}}, {"p2", {(*seg_px)[1].x(), (*seg_px)[1].y()}},
+                     {"offset_px", predicted.signed_distance(0.5 * ((*seg_px)[0] + (*seg_px)[1]))}});
+  }
+  counts_.calibration_pairs = static_cast<int>(pairs.pairs.size());
+  log_.log(record_kind::kMeasurement, {{"what", "line pairs for the virtual calibration"}, {"found", found}, {"not_found", missed}},
+           truth_json());
+  if (pairs.pairs.size() < 4) {
+    throw Error("missing features: only " + std::to_string(pairs.pairs.size()) +
+                " edges of the block and rod were found in " + options_.ccd3 + " (4 needed for the virtual calibration)");
+  }
+  const calib::VirtualPsi start = calib::psi_from_pinhole(intrinsics_, cam.cam_from_world);
+  virtual_ = calib::calibrate_virtual_camera(pairs, intrinsics_, start, options_.virtual_calibration);
+  // The step-wise calibration estimates the focal lengths with the pose; the block's few visible
+  // edges, nearly in one plane, let focal length trade against distance (measured here: 6 % and
+  // 3.7 mm along the view, 2026-12-17). The pose used is therefore the one refined with Zhang's
+  // intrinsics held; the step-wise result is logged beside it.
+  Eigen::Isometry3d pose = cam.cam_from_world;
+  const double pose_rms_px = refine_pose(pairs, intrinsics_, deg_to_rad(options_.camera_rotation_sigma_deg),
+                                         options_.camera_position_sigma_mm, pose);
+  ccd3_from_world_calibrated_ = options_.hold_intrinsics ? pose : virtual_->cam_from_world;
+  carrier_at_calibration_ = carrier_displacement();
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& s : virtual_->stages) stages.push_back({{"name", s.name}, {"iterations", s.iterations}, {"rms_after_px", s.rms_after_px}});
+  const Eigen::Vector3d moved = ccd3_from_world_calibrated_.inverse().translation() - cam.cam_from_world.inverse().translation();
+  log_estimate("virtual camera (step-wise)", {{"residual_px", virtual_->residual_px}},
+               {{"pairs", pairs.pairs.size()}, {"stages", stages}, {"eye_from_nominal_um", um_json(moved)},
+                {"alpha_x", virtual_->psi.alpha_x}, {"alpha_y", virtual_->psi.alpha_y},
+                {"pose_with_zhang_intrinsics_rms_px", pose_rms_px},
+                {"eye_with_zhang_intrinsics_from_nominal_um",
+                 um_json(pose.inverse().translation() - cam.cam_from_world.inverse().translation())}});
+  const double used_rms = options_.hold_intrinsics ? pose_rms_px : virtual_->residual_px;
+  if (!(used_rms <= options_.max_calibration_residual_px)) {
+    throw Error("virtual calibration residual " + std::to_string(used_rms) + " px exceeds " +
+                std::to_string(options_.max_calibration_residual_px) + " px");
+  }
+  measure("registration at the approach position");
+  phase_ = Phase::kAlignX;
+}
+
+void Peg002Procedure::measure(const std::string& what) {
+  const cv::Mat image = grab(options_.ccd3);
+  const Scene scene = believed_scene();
+  const Camera& cam = scene.camera(options_.ccd3);
+  // The registration servo: the rod from its last pose (moved with the object stage).
+  const tracking::RegistrationResult r =
+      tracking::register_scene_model(scene, options_.ccd3, options_.rod, image, nullptr, options_.registration);
+  ++counts_.registrations;
+  last_e_av_px_ = r.e_av_px;
+  if (r.lost) throw Error("lost registration of the " + options_.rod + " (" + what + "): " + r.lost_reason);
+  if (!(r.e_av_px <= options_.max_registration_error_px)) {
+    throw Error("lost registration of the " + options_.rod + " (" + what + "): e_av " + std::to_string(r.e_av_px) +
+                " px exceeds " + std::to_string(options_.max_registration_error_px) + " px");
+  }
+  world_from_rod_ = r.world_from_model;
+  object_at_registration_ = object_displacement();
+  rod_registered_ = true;
+  hole_ = world_from_rod_ * scene.model(options_.rod).model->datum("hole_centre").point;
+  // The twist's translation part is the motion of the model origin; the hole centre's offset
+  // from it turns the rotation part into translation too.
+  {
+    const Eigen::Vector3d arm = hole_ - world_from_rod_.translation();
+    Eigen::Matrix<double, 3, 6> j;
+    j.leftCols<3>().setIdentity();
+    j.rightCols<3>() << 0, arm.z(), -arm.y(), -arm.z(), 0, arm.x(), arm.y(), -arm.x(), 0;
+    hole_covariance_ = j * r.covariance * j.transpose();
+  }
+
+  registration_error_px_ = registration_truth_px();
+  log_.log(record_kind::kMeasurement, {{"what", "registration (" + what + ")"}, {"e_av_px", r.e_av_px},
+                                       {"registration_error_px_truth", registration_error_px_ ? nlohmann::json(*registration_error_px_) : nlohmann::json()}},
+           truth_json());
+  // The tip. First from the marker (paper 002 §V.A): T1..T3 near where the calibrated camera puts
+  // the gripper's datums, onto the plate by ray casting, T' and the gripper tip, plus the grip.
+  // CCD-3's frame holds the plate's wings (T1, T3) only at the low end of the zoom (5 um/px) on
+  // this bench; where the marker is not found, the peg's own tip in the image gives it instead.
+  const SceneModel& gripper = scene.model(options_.gripper);
+  const Eigen::Vector3d grip = datum_point(scene.model(options_.peg), "tip") - datum_point(gripper, "tip") +
+                               (options_.correct_grip ? grip_offset_mm_ : Eigen::Vector3d(Eigen::Vector3d::Zero()));
+  tracking::MarkerSearch search;
+  const auto& names = options_.marker_points.datum_names;
+  for (int k = 0; k < 3; ++k) search.predicted[k] = cam.project(datum_point(gripper, names[k]));
+  tracking::MarkerDetection det;
+  if (options_.use_marker) {
+    det = tracking::detect_triangle_marker(image, search, options_.marker);
+  } else {
+    det.failure = "not used (use_marker off)";
+  }
+  nlohmann::json tip_json;
+  if (det.ok()) {
+    tracking::RayCaster caster(scene);
+    const tracking::MarkerPoints mp =
+        tracking::recover_marker_points(caster, caster.model_index(options_.gripper), cam, det.t, options_.marker_points);
+    tip_ = mp.tip_world + grip;
+    tip_json = {{"source", "marker"}, {"t_prime_world_mm", vec_json(mp.t_prime_world)},
+                {"marker_px", {{det.t[0].x(), det.t[0].y()}, {det.t[1].x(), det.t[1].y()}, {det.t[2].x(), det.t[2].y()}}}};
+  } else {
+    log_.log(record_kind::kNote, {{"note", "marker not found: " + det.failure}});
+    tip_ = peg_tip_from_image(image, scene, cam, grip, tip_json);
+    tip_json["source"] = "peg tip (marker: " + det.failure + ")";
+  }
+  tip_mm_per_px_ = (cam.cam_from_world * tip_).z() / cam.pinhole().fx;
+
+  const Eigen::Vector3d e = hole_ - tip_;
+  nlohmann::json extra = {{"e_av_px", r.e_av_px}, {"iterations", r.iterations}, {"features", r.feature_count},
+                          {"inliers", r.inlier_count}, {"hole_world_mm", vec_json(hole_)}, {"tip_world_mm", vec_json(tip_)},
+                          {"tip", tip_json},
+                          {"hole_sigma_um", {1000 * std::sqrt(std::max(0.0, hole_covariance_(0, 0))),
+                                             1000 * std::sqrt(std::max(0.0, hole_covariance_(1, 1))),
+                                             1000 * std::sqrt(std::max(0.0, hole_covariance_(2, 2)))}}};
+  if (registration_error_px_) extra["registration_error_px_truth"] = *registration_error_px_;
+  log_estimate(what, {{"dx_um", 1000 * e.x()}, {"dy_um", 1000 * e.y()}, {"dz_um", 1000 * e.z()}}, extra);
+}
+
+Eigen::Vector3d Peg002Procedure::peg_tip_from_image(const cv::Mat& image, const Scene& scene, const Camera& cam,
+                                                    const Eigen::Vector3d& grip, nlohmann::json& info) const {
+  // The peg's two silhouette edges near the prediction give its axis in the image; along the axis
+  // the end of the bright peg is the image of its end-face rim's highest point, tip + (0, 0, r)
+  // seen from above at 45 deg. Its ray meets the plane y = the tip's y (the gripper's place on
+  // the carrier and the grip): one view cannot tell depth along the ray.
+  const SceneModel& gripper = scene.model(options_.gripper);
+  const Eigen::Vector3d tip = datum_point(gripper, "tip") + grip;
+  const double r = 0.5 * options_.peg_diameter_mm;
+  const Eigen::Vector3d rim = tip + Eigen::Vector3d(0, 0, r);
+  const Eigen::Vector2d pe = cam.project(rim), pback = cam.project(tip + Eigen::Vector3d(0, -0.6, r));
+  if (!pe.allFinite() || !pback.allFinite()) throw Error("missing features: the peg's tip is outside " + options_.ccd3 + "'s view");
+  const Line2d axis_pred = Line2d::through_points(pback, pe);
+  const Eigen::Vector2d along = (pe - pback).normalized();
+  const double r_px = r * cam.pinhole().fx / (cam.cam_from_world * tip).z();
+  std::array<Line2d, 2> edges;
+  const double m = options_.marker_search_px;
+  for (int k = 0; k < 2; ++k) {
+    const Eigen::Vector2d off = (k == 0 ? 1.0 : -1.0) * r_px * axis_pred.normal();
+    const Eigen::Vector2d a = pback + off, b = pe - 0.15 * (pe - pback) + off;
+    tracking::LineSearch search;
+    search.roi = cv::Rect(cv::Point(static_cast<int>(std::min(a.x(), b.x()) - m), static_cast<int>(std::min(a.y(), b.y()) - m)),
+                          cv::Point(static_cast<int>(std::max(a.x(), b.x()) + m), static_cast<int>(std::max(a.y(), b.y()) + m))) &
+                 cv::Rect(0, 0, image.cols, image.rows);
+    search.expected_line = Line2d::through_points(a, b);
+    search.expected_angle_rad = search.expected_line->angle();
+    search.angle_tolerance_rad = deg_to_rad(5.0);
+    search.max_offset_px = std::min(m, 0.9 * r_px + m / 2);
+    search.max_lines = 1;
+    tracking::LineExtractorOptions lo;
+    lo.min_length_px = 15;
+    lo.min_votes = 15;
+    const tracking::LineExtraction found = tracking::extract_lines(image, search, lo);
+    if (!found.ok()) throw Error("missing features: the peg's edge in " + options_.ccd3 + ": " + found.failure);
+    edges[k] = found.lines[0].line;
+    if (edges[k].normal().dot(axis_pred.normal()) < 0) edges[k] = edges[k].flipped();
+  }
+  const Line2d axis{0.5 * (edges[0].a + edges[1].a), 0.5 * (edges[0].b + edges[1].b), 0.5 * (edges[0].c + edges[1].c)};
+  const double width_px = std::abs(edges[0].signed_distance(edges[1].project(pe)));
+  // The end: the steepest fall of brightness along the axis, within the search from the prediction.
+  cv::Mat smooth;
+  cv::GaussianBlur(image, smooth, cv::Size(0, 0), 1.0);
+  const Eigen::Vector2d start = axis.project(pe);
+  double best = 0, best_t = 0;
+  std::vector<double> g;
+  for (double t = -m; t <= m; t += 0.5) g.push_back(grey_at(smooth, start + t * along));
+  // The fall over 2 px (samples every 0.5 px), sub-pixel by a parabola through its peak.
+  auto fall = [&](std::size_t i) { return i >= 2 && i + 2 < g.size() ? g[i - 2] - g[i + 2] : 0.0; };
+  for (std::size_t i = 2; i + 2 < g.size(); ++i) {
+    const double d = fall(i);  // bright peg behind, dark background ahead
+    if (d > best) {
+      best = d;
+      const double dm = fall(i - 1), dp = fall(i + 1), den = dm - 2 * d + dp;
+      const double shift = std::abs(den) > 1e-9 ? std::clamp(0.5 * (dm - dp) / den, -0.5, 0.5) : 0.0;
+      best_t = -m + 0.5 * (static_cast<double>(i) + shift);
+    }
+  }
+  if (best < options_.min_peg_contrast / 3) throw Error("missing features: the peg's tip in " + options_.ccd3 + " has no edge");
+  const Eigen::Vector2d end_px = start + best_t * along;
+  const Ray ray = cam.unproject(end_px);
+  if (std::abs(ray.direction.y()) < 1e-6) throw Error("peg002: CCD-3 looks across the peg");
+  const Eigen::Vector3d on_rim = ray.origin + ((rim.y() - ray.origin.y()) / ray.direction.y()) * ray.direction;
+  info = {{"end_px", {end_px.x(), end_px.y()}}, {"width_px", width_px}, {"predicted_px", {pe.x(), pe.y()}}, {"edge_step", best}};
+  return on_rim - Eigen::Vector3d(0, 0, r);
+}
+
+bool Peg002Procedure::align(int k) {
+  const bool x = k == 0;
+  enter_stage(x ? "align X" : "align Z");
+  int& count = x ? counts_.align_x : counts_.align_z;
+  if (count > 0) measure(x ? "after an X move" : "after a Z move");
+  ++count;
+  const double e = (hole_ - tip_)(k);  // hole minus tip along world X or Z
+  if (std::abs(e) < options_.align_tolerance_mm) return true;
+  if (count > options_.max_align_cycles) {
+    throw Error(std::string(x ? "X" : "Z") + " alignment did not converge below " +
+                std::to_string(1000 * options_.align_tolerance_mm) + " um within " +
+                std::to_string(options_.max_align_cycles) + " cycles (last error " + std::to_string(1000 * e) + " um)");
+  }
+  if (x) {
+    // The carrier takes the peg (and CCD-3) to the hole.
+    const std::string& axis = carrier_axes_[0];
+    const double step = e / carrier_direction_[0].x();
+    move_axes({{axis, bench_.motion().status(axis).target + step}}, "align X: tip onto the hole axis");
+  } else {
+    // The assembly stage takes the rod (and the hole) to the tip (paper 002: the rod moves along Z_w).
+    const double step = -e / object_z_direction_.z();
+    move_axes({{object_z_axis_, bench_.motion().status(object_z_axis_).target + step}}, "align Z: hole onto the tip");
+  }
+  return false;
+}
+
+void Peg002Procedure::go_no_go() {
+  enter_stage("go/no-go");
+  // The Z alignment's last cycle measured after the last move: its estimates stand.
+  const Eigen::Vector3d e = hole_ - tip_;
+  const double remaining = std::hypot(e.x(), e.z());
+  const double marker_var = std::pow(options_.marker_sigma_px * tip_mm_per_px_, 2);
+  const double sigma = std::sqrt(std::max(0.0, hole_covariance_(0, 0)) + std::max(0.0, hole_covariance_(2, 2)) + 2 * marker_var);
+  predicted_lateral_mm_ = remaining + options_.sigma_factor * sigma;
+  const double clearance = 0.5 * (options_.hole_diameter_mm - options_.peg_diameter_mm);
+  const bool go = *predicted_lateral_mm_ <= clearance;
+  log_estimate("go/no-go", {{"predicted_lateral_um", 1000 * *predicted_lateral_mm_}},
+               {{"remaining_um", 1000 * remaining}, {"sigma_um", 1000 * sigma}, {"radial_clearance_um", 1000 * clearance},
+                {"go", go}});
+  final_truth_ = truth_now();
+  if (!go) {
+    throw Error("no-go: predicted lateral error " + std::to_string(1000 * *predicted_lateral_mm_) +
+                " um exceeds the radial clearance " + std::to_string(1000 * clearance) + " um (" +
+                std::to_string(1000 * (options_.hole_diameter_mm - options_.peg_diameter_mm)) + " um on the diameter)");
+  }
+  phase_ = Phase::kInsert;
+}
+
+void Peg002Procedure::insert() {
+  enter_stage("insert along Y");
+  const double along = hole_.y() - tip_.y() + options_.insertion_depth_mm;
+  const std::string& axis = carrier_axes_[1];
+  move_axes({{axis, bench_.motion().status(axis).target + along / carrier_direction_[1].y()}},
+            "insert the peg " + std::to_string(1000 * options_.insertion_depth_mm) + " um into the hole");
+  log_.log(record_kind::kMeasurement, {{"what", "insertion done"}, {"travel_mm", along}}, truth_json());
+  phase_ = Phase::kDone;
+  succeed();
+}
+
+void Peg002Procedure::on_stop() {
+  hw::MotionLayer& motion = bench_.motion();
+  std::string failures;
+  for (const std::string& axis : motion.axis_names()) {
+    try {
+      motion.stop(axis);
+    } catch (const std::exception& e) {
+      failures += (failures.empty() ? "" : "; ") + std::string(e.what());
+    }
+  }
+  log_.log(record_kind::kCommand, {{"command", "stop all axes"}, {"why", "safe state: " + reason()}, {"failures", failures}},
+           truth_json());
+  if (!failures.empty()) throw Error("stopping the axes: " + failures);
+}
+
+}  // namespace loupe::assembly

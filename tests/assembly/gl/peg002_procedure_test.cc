@@ -1,0 +1,201 @@
+// Paper 002's peg-in-hole procedure end to end on the simulated paper-002 bench, measured against
+// the world's truth; a stalled axis and a lost frame stop it safely with the reason in the log;
+// bad input is refused.
+#include "assembly/peg002_procedure.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+
+#include "assembly/peg002_trial.h"
+#include "assembly/session_replay.h"
+#include "hw/simulated_bench.h"
+#include "render/egl_context.h"
+
+namespace loupe::assembly {
+namespace {
+
+constexpr std::uint64_t kSeed = 2;
+
+std::filesystem::path source_dir() {
+  const char* s = std::getenv("LOUPE_SOURCE_DIR");
+  return s ? std::filesystem::path(s) : std::filesystem::path();
+}
+
+class Peg002OnTheBench : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    context_ = EglContext::create();
+    base_ = std::make_unique<hw::BenchConfig>(hw::load_bench_config(source_dir() / "assets/benches/paper002.json"));
+  }
+  static void TearDownTestSuite() {
+    base_.reset();
+    context_.reset();
+  }
+  void SetUp() override {
+    folder_ = std::filesystem::temp_directory_path() /
+              ("loupe_peg002_gl_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    std::filesystem::remove_all(folder_);
+  }
+  void TearDown() override {
+    if (!std::getenv("LOUPE_KEEP_TEST_OUTPUT")) std::filesystem::remove_all(folder_);
+  }
+  static bool stopped_safely(hw::SimulatedBench& bench) {
+    for (const auto& axis : bench.motion().axis_names()) {
+      if (bench.motion().status(axis).moving && bench.faults().to_json()["stalled_axes"].dump().find(axis) == std::string::npos) return false;
+    }
+    return true;
+  }
+  static std::string text_of(const SessionLog& log, const std::string& kind) {
+    std::string text;
+    for (const auto* r : log.of_kind(kind, "peg002")) text += r->payload.dump();
+    return text;
+  }
+  static void print(const Peg002Outcome& o) {
+    std::printf("[peg002] seed %llu at %.1f um/px: %s (%s) registration error %.3f px, e_av %.3f px, lateral error at "
+                "insertion %.2f um (truth), predicted %.2f um, tip depth after %.1f um, steps X %d Z %d\n",
+                static_cast<unsigned long long>(o.seed), o.um_per_px, o.success ? "inserted" : "FAILED", o.reason.c_str(),
+                o.registration_error_px.value_or(-1), o.e_av_px.value_or(-1),
+                o.at_insertion ? 1000 * o.at_insertion->lateral_mm() : -1.0, o.predicted_lateral_um.value_or(-1),
+                o.after ? 1000 * o.after->depth_mm() : -1.0, o.counts.align_x, o.counts.align_z);
+  }
+
+  static inline std::unique_ptr<EglContext> context_;
+  static inline std::unique_ptr<hw::BenchConfig> base_;
+  std::filesystem::path folder_;
+};
+
+TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
+  Peg002TrialOptions options;
+  options.um_per_px = 3.0;
+  Peg002Outcome o;
+  {
+    Session session(folder_);
+    Peg002Trial trial(*base_, kSeed, options, context_.get(), &session);
+    session.set_bench_clock([&trial] { return trial.bench().world().clock().now_s(); });
+    o = trial.run();
+    session.set_bench_clock(nullptr);
+    print(o);
+    ASSERT_TRUE(o.success) << o.reason;
+    // The truth: the peg's tip was within the radial clearance (10 um) of the hole axis when the
+    // insertion started, and it ended inside the hole, as deep as asked, without a contact.
+    ASSERT_TRUE(o.at_insertion && o.after && o.initial);
+    EXPECT_GT(1000 * o.initial->lateral_mm(), 100.0);  // it started far off (0.9 mm in X)
+    EXPECT_LT(1000 * o.at_insertion->lateral_mm(), 10.0);
+    EXPECT_NEAR(o.after->depth_mm(), options.procedure.insertion_depth_mm, 0.05);
+    EXPECT_FALSE(trial.bench().motion().fault());
+    ASSERT_TRUE(o.registration_error_px);
+    EXPECT_LT(*o.registration_error_px, 3.0);  // paper 002: about 3 px
+    ASSERT_TRUE(o.predicted_lateral_um);
+    EXPECT_LE(*o.predicted_lateral_um, 10.0);
+    EXPECT_GE(o.counts.calibration_pairs, 4);
+  }
+  const SessionLog log = read_session(folder_);
+  const std::string stages = text_of(log, record_kind::kStage);
+  for (const char* s : {"grip", "transport", "intrinsics", "virtual calibration", "align X", "align Z", "go/no-go", "insert"}) {
+    EXPECT_NE(stages.find(s), std::string::npos) << s;
+  }
+  EXPECT_EQ(log.of_kind(record_kind::kResult, "peg002").size(), 1u);
+  // Every estimate of phase 3 carries the truth beside it.
+  int with_truth = 0;
+  for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) with_truth += r->truth ? 1 : 0;
+  EXPECT_GE(with_truth, 4);
+}
+
+TEST_F(Peg002OnTheBench, PausesAndStepsAndAStalledAxisStopsItWithTheReason) {
+  Peg002TrialOptions options;
+  {
+    Session session(folder_);
+    Peg002Trial trial(*base_, kSeed, options, context_.get());
+    Peg002Procedure p(trial.bench(), trial.config(), trial.calibration(), &session, options.procedure);
+    p.step();  // grip
+    ASSERT_EQ(p.state(), ProcedureState::kRunning) << p.reason();
+    p.pause();
+    const double t = trial.bench().world().clock().now_s();
+    p.step();  // paused: nothing happens
+    EXPECT_EQ(p.steps(), 1);
+    EXPECT_EQ(trial.bench().world().clock().now_s(), t);
+    p.resume();
+    for (int k = 0; k < 10 && p.stage() != "align Z" && !is_finished(p.state()); ++k) p.step();
+    ASSERT_EQ(p.stage(), "align Z") << p.reason();
+    // The carrier's Y axis jams: the insertion does not get there (and the peg never enters).
+    trial.bench().faults().stall_axis("cy");
+    for (int k = 0; k < 6 && !is_finished(p.state()); ++k) p.step();
+    ASSERT_EQ(p.state(), ProcedureState::kFailed);
+    EXPECT_EQ(p.stage(), "insert along Y");
+    EXPECT_NE(p.reason().find("'cy' did not reach its target"), std::string::npos) << p.reason();
+    EXPECT_TRUE(stopped_safely(trial.bench()));
+  }
+  const SessionLog log = read_session(folder_);
+  EXPECT_NE(text_of(log, record_kind::kFault).find("did not reach its target"), std::string::npos);
+  EXPECT_NE(text_of(log, record_kind::kCommand).find("stop all axes"), std::string::npos);
+}
+
+TEST_F(Peg002OnTheBench, ALostFrameOfTheEyeInHandCameraStopsIt) {
+  Peg002TrialOptions options;
+  {
+    Session session(folder_);
+    Peg002Trial trial(*base_, kSeed, options, context_.get());
+    Peg002Procedure p(trial.bench(), trial.config(), trial.calibration(), &session, options.procedure);
+    trial.bench().faults().drop_frames("CCD-3", 1);
+    for (int k = 0; k < 10 && !is_finished(p.state()); ++k) p.step();
+    ASSERT_EQ(p.state(), ProcedureState::kFailed);
+    EXPECT_NE(p.reason().find("frame lost"), std::string::npos) << p.reason();
+    EXPECT_EQ(p.stage(), "virtual calibration (step-wise, eqs 9-12)");
+    EXPECT_TRUE(stopped_safely(trial.bench()));
+  }
+  const SessionLog log = read_session(folder_);
+  EXPECT_NE(text_of(log, record_kind::kFault).find("frame lost"), std::string::npos);
+}
+
+TEST_F(Peg002OnTheBench, RefusesToStartWithoutIntrinsics) {
+  Peg002Trial trial(*base_, kSeed, {}, context_.get());
+  const double jaws = trial.bench().motion().status("jaws").position;
+  const double t = trial.bench().world().clock().now_s();
+  Peg002Procedure p(trial.bench(), trial.config(), Peg002Calibration{}, nullptr);
+  EXPECT_EQ(p.step(), ProcedureState::kFailed);
+  EXPECT_NE(p.reason().find("lacks CCD-3 intrinsics"), std::string::npos) << p.reason();
+  EXPECT_EQ(trial.bench().motion().status("jaws").position, jaws);  // nothing moved
+  EXPECT_EQ(trial.bench().world().clock().now_s(), t);
+}
+
+TEST_F(Peg002OnTheBench, RefusesBadOptionsAndBenches) {
+  hw::SimulatedBench bench(*base_, context_.get());
+  auto refused = [&](const hw::BenchConfig& config, const Peg002Options& o, const std::string& what) {
+    try {
+      Peg002Procedure p(bench, config, Peg002Calibration{}, nullptr, o);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  Peg002Options o;
+  o.align_tolerance_mm = -1;
+  refused(*base_, o, "align_tolerance_mm");
+  o = {};
+  o.hole_diameter_mm = 0.07;
+  refused(*base_, o, "hole_diameter_mm");
+  o = {};
+  o.approach_mm["az"] = 0.0;
+  refused(*base_, o, "not an axis of the carrier");
+  o = {};
+  o.ccd3 = "CCD-9";
+  refused(*base_, o, "CCD-9");
+  hw::BenchConfig no_carrier = *base_;
+  std::erase_if(no_carrier.stages, [](const hw::StageConfig& s) { return s.role == hw::StageRole::kCarrier; });
+  refused(no_carrier, {}, "no carrier");
+
+  Peg002TrialOptions t;
+  t.um_per_px = 2.0;
+  EXPECT_THROW(t.check(), Error);
+  t.um_per_px = 5.0;
+  EXPECT_NO_THROW(t.check());
+  t.board_views = 2;
+  EXPECT_THROW(t.check(), Error);
+}
+
+}  // namespace
+}  // namespace loupe::assembly
