@@ -1,5 +1,7 @@
 #include "assembly/align000_procedure.h"
 
+#include "assembly/confirmed_move.h"
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -269,33 +271,9 @@ void Align000Procedure::locate(const Images& images, const std::vector<Predicted
 }
 
 void Align000Procedure::move_axes(const std::vector<std::pair<std::string, double>>& targets, const std::string& why) {
-  hw::MotionLayer& motion = bench_.motion();
-  double time_s = 0.0;
-  for (const auto& [axis, target] : targets) {
-    const hw::AxisStatus before = motion.status(axis);
-    log_.log(record_kind::kCommand, {{"command", "move_to"}, {"axis", axis}, {"from", before.target},
-                                     {"to", target}, {"why", why}});
-    try {
-      motion.move_to(axis, target);
-    } catch (const hw::MotionRefused& e) {
-      throw Error("motion refused (" + why + "): " + e.what());
-    }
-    time_s = std::max(time_s, std::abs(target - before.position) / max_speed_.at(axis));
-  }
-  const double timeout_s = time_s * options_.move_time_factor + options_.move_time_margin_s;
-  const double took_s = bench_.settle(timeout_s);
-  motion.poll();
-  if (const auto fault = motion.fault()) throw Error("motion fault (" + why + "): " + *fault);
-  for (const auto& [axis, target] : targets) {
-    const hw::AxisStatus s = motion.status(axis);
-    const double tol = options_.target_tolerance_steps * resolution_.at(axis);
-    if (s.moving || std::abs(s.position - s.target) > tol) {
-      throw Error("axis '" + axis + "' did not reach its target within " + std::to_string(timeout_s) +
-                  " s of bench time (" + why + "): encoder at " + std::to_string(s.position) + ", target " +
-                  std::to_string(s.target) + (s.moving ? ", still reporting motion: stalled?" : ""));
-    }
-  }
-  log_.log(record_kind::kNote, {{"note", "motion done"}, {"why", why}, {"settle_s", took_s}});
+  confirmed_move(bench_, log_, targets, why,
+                 {options_.move_time_factor, options_.move_time_margin_s, options_.target_tolerance_steps}, max_speed_,
+                 resolution_);
 }
 
 void Align000Procedure::snapshot(const Images& images, const Lines& lines, const std::string& moment) {
