@@ -1,9 +1,10 @@
 // `loupe trials --procedure align000 --n N --seed S [--bench FILE] --out DIR`: Monte-Carlo trials
-// (issue 6 §5) of paper 000's alignment on randomised simulated benches (assembly/align000_trial.h:
-// initial poses, part deviations, cameras, axes and noise from each trial's seed), with a progress
+// (issue 6 §5) of paper 000's alignment on one simulated bench as made (the seed's cameras and
+// stages, its Jacobians calibrated once) with randomised parts, initial poses and noise per trial
+// (assembly/align000_trial.h), with a progress
 // bar; writes DIR/summary.json (n, success_rate, orientation_error_deg {p50, p95, max},
 // position_error_um {p50, p95, max}, steps {p50, max}, all against the truth) and DIR/report.html.
-// One EGL context serves every trial.
+// --jobs N runs N trials at once, each worker thread with its own EGL context.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iomanip>
@@ -33,7 +34,16 @@ struct TrialsArgs {
   double position_sigma_um = 15.0;
   bool quiet = false;
   double um_per_px = 3.0;  // peg002: CCD-3's resolution
+  int jobs = 1;
 };
+
+// Each worker thread renders through an OpenGL context of its own (a context is current on one
+// thread at a time).
+GlContext& worker_context() {
+  thread_local std::unique_ptr<EglContext> context;
+  if (!context) context = EglContext::create();
+  return *context;
+}
 
 void run_align000_trials(const TrialsArgs& a) {
   const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper000.json" : a.bench;
@@ -44,18 +54,38 @@ void run_align000_trials(const TrialsArgs& a) {
   options.procedure.save_snapshot_frames = false;
   options.initial_rotation_sigma_deg = a.rotation_sigma_deg;
   options.initial_position_sigma_mm = a.position_sigma_um / 1000.0;
+  // One bench as made (the master seed's cameras and stages), calibrated once as a lab would;
+  // each trial has its own parts, initial poses and noise.
+  options.bench_seed = a.seed;
+  // Calibrated once, so with the full plan (3 moves per direction) rather than a trial's 2.
+  options.jacobians.moves_per_direction = assembly::JacobianCalibrationOptions{}.moves_per_direction;
   options.check();
-  auto context = EglContext::create();
+  if (!a.quiet) std::cout << "align000: calibrating the Jacobians on the bench of seed " << a.seed << " ..." << std::endl;
+  assembly::Align000Calibration calibration;
+  {
+    assembly::Align000Trial first(base, a.seed, options, &worker_context());
+    assembly::Align000Outcome outcome;
+    if (!first.calibrate(outcome)) throw Error("align000 trials: " + outcome.reason);
+    calibration = assembly::Align000Calibration::from_run(*first.calibration());
+  }
 
   assembly::MonteCarloOptions mc;
   mc.trials = a.n;
   mc.master_seed = a.seed;
   mc.progress_label = "align000 trials";
+  mc.jobs = a.jobs;
   mc.show_progress = !a.quiet;
   const auto trials = assembly::run_monte_carlo(
       [&](int index, std::uint64_t seed) {
-        assembly::Align000Trial trial(base, seed, options, context.get());
-        return assembly::to_trial_record(trial.run(), index);
+        assembly::Align000Trial trial(base, seed, options, &worker_context());
+        assembly::Align000Outcome outcome;
+        try {
+          trial.align(calibration, outcome);
+        } catch (const std::exception& e) {
+          outcome.success = false;
+          outcome.reason = std::string("exception: ") + e.what();
+        }
+        return assembly::to_trial_record(outcome, index);
       },
       mc);
 
@@ -77,6 +107,9 @@ void run_align000_trials(const TrialsArgs& a) {
   so.min_success_rate = 1.0;
   so.extra = {{"seed", a.seed},
               {"bench", bench_file.string()},
+              {"calibration", "the Jacobians calibrated once, on the bench as made by the seed; each trial its own parts, "
+                              "initial poses and noise"},
+              {"frames_per_cycle", options.procedure.frames_per_cycle},
               {"controller", a.controller},
               {"initial_rotation_sigma_deg", a.rotation_sigma_deg},
               {"initial_position_sigma_um", a.position_sigma_um},
@@ -103,15 +136,15 @@ void run_peg002_trials(const TrialsArgs& a) {
   options.um_per_px = a.um_per_px;
   options.procedure.save_frames = false;
   options.check();
-  auto context = EglContext::create();
   assembly::MonteCarloOptions mc;
   mc.trials = a.n;
   mc.master_seed = a.seed;
   mc.progress_label = "peg002 trials";
+  mc.jobs = a.jobs;
   mc.show_progress = !a.quiet;
   const auto trials = assembly::run_monte_carlo(
       [&](int index, std::uint64_t seed) {
-        assembly::Peg002Trial trial(base, seed, options, context.get());
+        assembly::Peg002Trial trial(base, seed, options, &worker_context());
         return assembly::to_trial_record(trial.run(), index);
       },
       mc);
@@ -163,6 +196,9 @@ void add_trials_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--um-per-px", args->um_per_px, "peg002: CCD-3's resolution (3 to 5 um/px, its zoom range)")
       ->check(CLI::Range(3.0, 5.0))
+      ->capture_default_str();
+  cmd->add_option("--jobs", args->jobs, "Trials run at once, each on its own thread and OpenGL context")
+      ->check(CLI::Range(1, 64))
       ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
   cmd->callback([args] {

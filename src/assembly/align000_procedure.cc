@@ -1,6 +1,8 @@
 #include "assembly/align000_procedure.h"
 
 #include "assembly/confirmed_move.h"
+#include "assembly/line_median.h"
+#include "assembly/silhouette_pair.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include "calib/calibration_set.h"
 #include "core/error.h"
 #include "hw/simulated_bench.h"
+#include "tracking/position_error_000.h"
 
 namespace loupe::assembly {
 namespace {
@@ -88,7 +91,11 @@ Align000Options Align000Options::fast() {
   // Single-frame orientation estimates scatter by about 0.02 deg (line angles to ~0.03 deg): a
   // tighter threshold would chase noise.
   o.coarse_threshold_rad = deg_to_rad(0.03);
-  o.position_threshold_mm = 0.0006;
+  // One manipulator step: below it the stage cannot follow (and its 2 um backlash makes a
+  // reversal cost two steps).
+  o.position_threshold_mm = 0.001;
+  o.frames_per_cycle = 3;
+  o.coarse_c1_median = true;
   return o;
 }
 
@@ -106,6 +113,11 @@ void Align000Options::check() const {
   if (!(move_time_factor >= 1) || !(move_time_margin_s >= 0)) throw Error("align000: move time factor must be >= 1, margin >= 0");
   if (!(target_tolerance_steps >= 0.5)) throw Error("align000: target_tolerance_steps must be >= 0.5");
   if (!(max_insertion_tilt_deg > 0 && max_insertion_tilt_deg < 10)) throw Error("align000: max_insertion_tilt_deg must be in (0, 10)");
+  if (frames_per_cycle < 1 || frames_per_cycle > 15) throw Error("align000: frames_per_cycle must be in [1, 15]");
+  if (!(insertion_step_mm > 0) || !(insertion_tolerance_mm > 0) || !(insertion_visible_margin_mm >= 0) ||
+      !(insertion_min_visible_mm > 0.2) || insertion_extra_cycles < 1) {
+    throw Error("align000: insertion step and tolerance must be > 0, the visible lever > 0.2 mm, extra cycles >= 1");
+  }
   shift_search.check();
   if (fine_sign != 1.0 && fine_sign != -1.0) throw Error("align000: fine_sign must be +1 or -1");
   if (geometry.side_cameras.size() != 2) throw Error("align000: the geometry needs exactly two side cameras");
@@ -233,7 +245,9 @@ Align000Procedure::Lines Align000Procedure::measure(const Images& images, const 
     auto of_cam = lines_of_camera(predicted, cam);
     if (of_cam.empty()) continue;
     if (const auto it = shifts.find(cam); it != shifts.end()) of_cam = shift_predictions(of_cam, it->second);
-    for (const MeasuredLine& m : measure_lines(image, of_cam, options_.features)) {
+    std::vector<MeasuredLine> measured = measure_lines(image, of_cam, options_.features);
+    fit_silhouette_pairs(measured, options_.geometry.side_cameras);
+    for (const MeasuredLine& m : measured) {
       if (m.found) {
         found[m.predicted.name] = *m.found;
         lines[m.predicted.name] = line_json(*m.found);
@@ -462,10 +476,15 @@ void Align000Procedure::move_back() {
 
 void Align000Procedure::servo_cycle() {
   ++counts_.control_steps;
-  const Images images = grab_all();
   auto predicted = predict_b_lines(nominal_now(), options_.geometry);
   std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
-  const Lines b = measure(images, predicted, "B", shifts_);
+  Images images;
+  std::vector<Lines> frames;
+  for (int k = 0; k < options_.frames_per_cycle; ++k) {
+    images = grab_all();
+    frames.push_back(measure(images, predicted, "B", shifts_));
+  }
+  const Lines b = median_of_lines(frames);
   if (servo_ == Servo::kCoarse) {
     if (!coarse(b)) return;
     servo_ = Servo::kFine;
@@ -490,6 +509,7 @@ bool Align000Procedure::coarse(const Lines& b) {
   enter_stage("coarse orientation");
   ++counts_.coarse;
   tracking::CoarseOrientationLines l;
+  l.c1_median = options_.coarse_c1_median;
   const std::string i2 = cam2_.substr(1), i3 = cam3_.substr(1);
   for (int r = 1; r <= options_.geometry.levers; ++r) {
     if (!b.count("L_b" + std::to_string(r))) continue;
@@ -635,20 +655,20 @@ bool Align000Procedure::position(const Lines& b, const Images&) {
   return false;
 }
 
-void Align000Procedure::insert() {
-  enter_stage("insert");
+void Align000Procedure::start_insertion() {
   const Scene scene = nominal_now();
   const SceneModel& a = scene.model(options_.geometry.model_a);
   const SceneModel& b = scene.model(options_.geometry.model_b);
   const Datum* top = a.model->find_datum("top_centre");
   const Datum* tip = b.model->find_datum("tip");
   if (top == nullptr || tip == nullptr) throw Error("A's top_centre or B's tip datum is missing");
-  const double gap = (b.world_from_model * tip->point).z() - (a.world_from_model * top->point).z();
-  const double depth = gap + options_.insertion_fraction * options_.b_length_mm;
+  Insertion s;
+  s.gap_mm = (b.world_from_model * tip->point).z() - (a.world_from_model * top->point).z();
+  s.depth_mm = s.gap_mm + options_.insertion_fraction * options_.b_length_mm;
   const std::string& z_axis = manipulator_axes_[2];
   double z_sign = 1.0;
-  for (const auto& s : config_.stages) {
-    for (const auto& ax : s.axes) {
+  for (const auto& st : config_.stages) {
+    for (const auto& ax : st.axes) {
       if (ax.drive.name == z_axis) z_sign = ax.direction.z() >= 0 ? 1.0 : -1.0;
     }
   }
@@ -656,7 +676,8 @@ void Align000Procedure::insert() {
   // fixture holds it, and a tilt of 0.1 deg alone would take B 5 um sideways over 3 mm, half
   // the 10 um clearance. In camera i the image motion J3_i m of a manipulator motion m must run
   // along A's silhouettes (direction d_i): d_i x (J3_i m) = 0, one row per camera; m is the null
-  // vector of the two rows.
+  // vector of the two rows. Its error (A's silhouettes are short: about 0.05 deg) is what the
+  // lateral corrections on the way down take out.
   auto axis_direction = [&](const std::string& cam) {
     const std::string i = cam.size() > 1 ? cam.substr(1) : cam;
     Eigen::Vector2d d1 = line(a_lines_, "L_" + i + "a4").direction(), d2 = line(a_lines_, "L_" + i + "a5").direction();
@@ -676,17 +697,86 @@ void Align000Procedure::insert() {
     throw Error("A's axis appears tilted by " + std::to_string(tilt_deg) + " deg from the manipulator's Z (more than " +
                 std::to_string(options_.max_insertion_tilt_deg) + "): refusing to insert");
   }
+  s.direction = m;
+  s.max_cycles = static_cast<int>(std::ceil(s.depth_mm / options_.insertion_step_mm)) + options_.insertion_extra_cycles;
+  log_.log(record_kind::kEstimate, {{"what", "insertion direction (manipulator X, Y, Z per mm down)"},
+                                    {"direction", vec_json(m)}, {"tilt_deg", tilt_deg}, {"depth_mm", s.depth_mm},
+                                    {"gap_mm", s.gap_mm}},
+           truth_json());
+  insertion_ = s;
+}
+
+Eigen::Vector2d Align000Procedure::insertion_lateral_error() {
+  const Insertion& s = *insertion_;
+  // B's side lines on what of the levers still stands above A's top face (the rest is in A).
+  Paper000Geometry g = options_.geometry;
+  const double inside = s.done_mm - s.gap_mm;  // B's tip below A's top
+  g.b_side_from_z_mm = std::max(g.b_side_from_z_mm, inside + options_.insertion_visible_margin_mm);
+  if (g.b_side_to_z_mm < g.b_side_from_z_mm + options_.insertion_min_visible_mm) {
+    g.b_side_to_z_mm = std::min(g.lever_top_z_mm - options_.insertion_visible_margin_mm,
+                                g.b_side_from_z_mm + options_.insertion_min_visible_mm);
+  }
+  if (!(g.b_side_to_z_mm > g.b_side_from_z_mm + 0.2)) {
+    throw Error("too little of B's levers stands above A's top to measure B's position (" +
+                std::to_string(g.b_side_to_z_mm - g.b_side_from_z_mm) + " mm)");
+  }
+  auto predicted = predict_b_lines(nominal_now(), g);
+  std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
+  std::vector<Lines> frames;
+  for (int k = 0; k < options_.frames_per_cycle; ++k) {
+    Images images;
+    for (const std::string& cam : {cam2_, cam3_}) {
+      hw::Frame frame = bench_.camera(cam).grab();
+      if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
+      images.by_camera[cam] = frame.image;
+    }
+    frames.push_back(measure(images, predicted, "B's levers above A during the insertion", shifts_));
+  }
+  const Lines b = median_of_lines(frames);
+  const std::string i2 = cam2_.substr(1), i3 = cam3_.substr(1);
+  const double du2 = tracking::position_error_u(line(b, "L_" + i2 + "b4"), line(b, "L_" + i2 + "b5"),
+                                                lines_c2_.left, lines_c2_.right, v_ref_c2_);
+  const double du3 = tracking::position_error_u(line(b, "L_" + i3 + "b4"), line(b, "L_" + i3 + "b5"),
+                                                lines_c3_.left, lines_c3_.right, v_ref_c3_);
+  const tracking::PositionError pe = tracking::position_error(du2, du3, *calibration_.j3);
+  log_estimate("insertion: position (eq 15 on the levers above A)",
+               {{"dx_um", 1000.0 * pe.translation_mm.x()}, {"dy_um", 1000.0 * pe.translation_mm.y()}},
+               {{"du_c2_px", du2}, {"du_c3_px", du3}, {"travel_mm", s.done_mm}, {"b_tip_in_a_mm", inside}});
+  return pe.translation_mm.head<2>();
+}
+
+void Align000Procedure::insert() {
+  enter_stage("insert");
+  if (!insertion_) start_insertion();
+  Insertion& s = *insertion_;
+  ++counts_.insertion;
+  if (counts_.insertion > s.max_cycles) {
+    throw Error("the insertion did not end within " + std::to_string(s.max_cycles) + " cycles");
+  }
+  // Closed loop: before each step down, B's lateral error as the side cameras see it now is
+  // taken out (when beyond the tolerance: the manipulator moves in 1 um steps with 2 um of
+  // backlash, so chasing less would chase the noise). At the depth it is measured and logged
+  // only: the levers are in the grooves, and the little of them still above A measures worst.
+  const Eigen::Vector2d e = insertion_lateral_error();
+  const bool at_depth = s.done_mm >= s.depth_mm - 1e-9;
+  const bool correct = !at_depth && e.cwiseAbs().maxCoeff() > options_.insertion_tolerance_mm;
+  if (at_depth) {
+    const auto truth = truth_json();
+    log_.log(record_kind::kMeasurement, {{"what", "insertion done"}, {"depth_mm", s.done_mm}}, truth);
+    phase_ = Phase::kDone;
+    succeed();
+    return;
+  }
+  const double step = std::min(options_.insertion_step_mm, s.depth_mm - s.done_mm);
   std::vector<std::pair<std::string, double>> targets;
   for (int k = 0; k < 3; ++k) {
-    targets.push_back({manipulator_axes_[k], bench_.motion().status(manipulator_axes_[k]).target + depth * m(k)});
+    double t = bench_.motion().status(manipulator_axes_[k]).target + step * s.direction(k);
+    if (correct && k < 2) t += manipulator_sign_ * e(k);
+    targets.push_back({manipulator_axes_[k], t});
   }
-  log_.log(record_kind::kEstimate, {{"what", "insertion direction (manipulator X, Y, Z per mm down)"},
-                                    {"direction", vec_json(m)}, {"tilt_deg", tilt_deg}});
-  move_axes(targets, "insert " + std::to_string(options_.insertion_fraction * 100) + " % of B into A");
-  const auto truth = truth_json();
-  log_.log(record_kind::kMeasurement, {{"what", "insertion done"}, {"depth_mm", depth}}, truth);
-  phase_ = Phase::kDone;
-  succeed();
+  move_axes(targets, "insert: " + std::to_string(s.done_mm + step) + " of " + std::to_string(s.depth_mm) + " mm" +
+                         (correct ? ", with a lateral correction" : ""));
+  s.done_mm += step;
 }
 
 void Align000Procedure::on_stop() {

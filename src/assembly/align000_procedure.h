@@ -83,6 +83,12 @@ struct Align000Options {
   double coarse_threshold_rad = deg_to_rad(0.1);  // about each axis
   double fine_epsilon_rad = deg_to_rad(0.03);
   double position_threshold_mm = 0.002;           // along X and Y
+  // Coarse orientation in C1 by the median of the levers' angle differences instead of eq (7)'s
+  // mean (tracking/coarse_orientation.h).
+  bool coarse_c1_median = false;
+  // Frames measured per control cycle, each line their median (line_median.h): one frame's
+  // lines scatter by about 0.05 deg and half a pixel, which a deadbeat controller chases.
+  int frames_per_cycle = 1;
   // Cycle budgets: a stage that has not converged by then fails the procedure.
   int max_coarse_cycles = 25;
   int max_fine_cycles = 20;
@@ -92,6 +98,16 @@ struct Align000Options {
   // B goes in along A's axis as the side cameras see it; a larger apparent tilt than this stops
   // the procedure instead (something is wrong with A or with the measurement).
   double max_insertion_tilt_deg = 1.0;
+  // B goes down in steps of insertion_step_mm; before each the side cameras measure B's lateral
+  // error on what of its levers stands above A's top face (from insertion_visible_margin_mm above
+  // it, at least insertion_min_visible_mm of lever), and a larger error than
+  // insertion_tolerance_mm is taken out with the step. At the depth it is measured once more and
+  // logged. insertion_extra_cycles bounds the cycles beyond the steps down.
+  double insertion_step_mm = 1.0;
+  double insertion_tolerance_mm = 0.0015;
+  double insertion_visible_margin_mm = 0.15;
+  double insertion_min_visible_mm = 0.6;
+  int insertion_extra_cycles = 4;
   double b_length_mm = 30.0;
   // Manipulator travel that takes B out of the three views (X, Y; each within the max step).
   Eigen::Vector2d out_of_view_mm{5.0, 5.0};
@@ -117,8 +133,8 @@ struct Align000Options {
   // The paper's gains and thresholds (the defaults above).
   static Align000Options paper();
   // A deadbeat controller (Kp 0, Ki 1: each cycle moves by the whole estimated error, the
-  // calibrated Jacobians being the model) with thresholds at what the stages can resolve
-  // (rz: 0.02 deg steps; manipulator: 1 um steps).
+  // calibrated Jacobians being the model) on the median of 3 frames per cycle, with thresholds
+  // at what the measurement and the stages resolve (orientation 0.03 deg; manipulator: 1 um).
   static Align000Options fast();
   // Throws loupe::Error naming the bad option.
   void check() const;
@@ -135,6 +151,7 @@ struct Align000Counts {
   int coarse = 0, fine = 0, position = 0;
   int control_steps = 0;  // distinct cycles of the servo stages (coarse to position)
   int fine_rotations = 0;
+  int insertion = 0;      // insertion cycles (measure, correct, step down), not counted above
 };
 
 class Align000Procedure : public Procedure {
@@ -160,6 +177,16 @@ class Align000Procedure : public Procedure {
   const std::vector<Align000Snapshot>& snapshots() const { return snapshots_; }
   // Per-cycle history for reports: {"stage", "step", "errors": {...}, "truth": {...}}.
   const std::vector<nlohmann::json>& history() const { return history_; }
+  // What the estimates were made from, for diagnostics against the truth: A's lines (measured
+  // once, B out of view), B's shift per camera, and the feature lines L_is1, L_is2 of C2 and C3
+  // with the rows eq (15) compares at.
+  using Lines = std::map<std::string, tracking::ExtractedLine>;
+  const Lines& a_lines() const { return a_lines_; }
+  const std::map<std::string, Eigen::Vector2d>& shifts() const { return shifts_; }
+  const tracking::FeatureLines& feature_lines_c2() const { return lines_c2_; }
+  const tracking::FeatureLines& feature_lines_c3() const { return lines_c3_; }
+  double v_ref_c2() const { return v_ref_c2_; }
+  double v_ref_c3() const { return v_ref_c3_; }
 
  protected:
   void do_step() override;
@@ -175,7 +202,6 @@ class Align000Procedure : public Procedure {
 
   void check_calibration();
   Images grab_all();
-  using Lines = std::map<std::string, tracking::ExtractedLine>;
   // Finds each camera's prediction shift (prediction_shift.h) from `part`'s lines at its first
   // look, on top of the shifts already in `shifts` (B's are the camera's; A's add its own small
   // deviation from the nominal scene to them).
@@ -204,6 +230,9 @@ class Align000Procedure : public Procedure {
   void feature_lines(const Lines& b);
   bool position(const Lines& b, const Images& images);
   void insert();
+  void start_insertion();
+  // B's lateral error (manipulator X, Y; mm) from the side cameras during the insertion.
+  Eigen::Vector2d insertion_lateral_error();
 
   // The levers (1-based) whose three C1 lines were all found; throws when fewer than at_least.
   std::vector<int> complete_levers(const Lines& b, int at_least) const;
@@ -245,6 +274,14 @@ class Align000Procedure : public Procedure {
   tracking::FeatureLines lines_c2_, lines_c3_;
   Eigen::Vector3d last_rotation_ = Eigen::Vector3d::Zero();
   Eigen::Vector2d last_translation_ = Eigen::Vector2d::Zero();
+  struct Insertion {
+    Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // manipulator X, Y, Z per mm down
+    double gap_mm = 0.0;    // B's tip above A's top when the insertion began
+    double depth_mm = 0.0;  // travel down: the gap and the insertion
+    double done_mm = 0.0;   // travel commanded so far
+    int max_cycles = 0;
+  };
+  std::optional<Insertion> insertion_;
   std::optional<AlignmentError> final_truth_;
   Align000Counts counts_;
   std::vector<Align000Snapshot> snapshots_;

@@ -27,6 +27,10 @@ void Align000TrialOptions::check() const {
 hw::BenchConfig align000_trial_bench(const hw::BenchConfig& base, std::uint64_t seed, const Align000TrialOptions& options) {
   hw::BenchConfig c = base;
   c.seed = seed;
+  if (options.bench_seed) {
+    c.seed = *options.bench_seed;
+    c.truth.part_seed = seed % (std::uint64_t{1} << 53);  // bench files take seeds below 2^53
+  }
   c.truth.part_rotation_deg = options.initial_rotation_sigma_deg;
   c.truth.part_position_mm = options.initial_position_sigma_mm;
   std::uint64_t k = 0;
@@ -49,6 +53,7 @@ nlohmann::json Align000Outcome::to_json() const {
   if (after_insertion) j["after_insertion"] = assembly::to_json(*after_insertion);
   j["steps"] = {{"coarse", counts.coarse}, {"fine", counts.fine}, {"position", counts.position},
                 {"control", counts.control_steps}, {"fine_rotations", counts.fine_rotations},
+                {"insertion", counts.insertion},
                 {"procedure", procedure_steps}, {"calibration", calibration_steps}};
   j["bench_time_s"] = bench_time_s;
   return j;
@@ -79,6 +84,7 @@ TrialRecord to_trial_record(const Align000Outcome& o, int index) {
   r.scalars["coarse_steps"] = o.counts.coarse;
   r.scalars["fine_steps"] = o.counts.fine;
   r.scalars["position_steps"] = o.counts.position;
+  r.scalars["insertion_steps"] = o.counts.insertion;
   r.scalars["procedure_steps"] = o.procedure_steps;
   return r;
 }
@@ -115,6 +121,7 @@ bool Align000Trial::calibrate(Align000Outcome& outcome) {
 
 void Align000Trial::align(const Align000Calibration& calibration, Align000Outcome& outcome) {
   outcome.seed = seed_;
+  if (!outcome.initial_error) outcome.initial_error = alignment_error(bench_->world().true_scene());
   procedure_ = std::make_unique<Align000Procedure>(*bench_, config_, calibration, session_, options_.procedure);
   while (!is_finished(procedure_->state()) && procedure_->steps() < options_.max_procedure_steps) procedure_->step();
   if (!is_finished(procedure_->state())) {

@@ -32,6 +32,10 @@ struct Align000TrialOptions {
   double initial_position_sigma_mm = 0.015;  // per axis, each part
   Align000Options procedure = Align000Options::fast();
   JacobianCalibrationOptions jacobians = default_jacobians();
+  // Set: the bench as made (cameras, stages) comes from this seed and the trial's seed makes only
+  // its parts (truth.part_seed) and noise, so one calibration serves every trial (loupe trials).
+  // Unset: the trial's seed makes the whole bench.
+  std::optional<std::uint64_t> bench_seed;
   int max_procedure_steps = 200;       // step() calls before the trial is called stuck
   int max_calibration_steps = 20000;
   // The Jacobian run without its §V.B validation moves and with 2 moves per direction (trials
@@ -40,8 +44,8 @@ struct Align000TrialOptions {
   void check() const;  // throws loupe::Error naming the bad option
 };
 
-// The bench of trial `seed`: `base` with its seed, the truth's part deviations and each camera's
-// noise seed replaced.
+// The bench of trial `seed`: `base` with its seed (or options.bench_seed, and `seed` as its part
+// seed), the truth's part deviations and each camera's noise seed replaced.
 hw::BenchConfig align000_trial_bench(const hw::BenchConfig& base, std::uint64_t seed, const Align000TrialOptions& options);
 
 struct Align000Outcome {
@@ -61,7 +65,8 @@ struct Align000Outcome {
 
 // The record trial_statistics.h summarises: orientation_error_deg, position_error_um (the paper's
 // per-axis maxima, true), lateral_distance_um, dtheta_{x,y,z}_deg, dx_um, dy_um, steps (control
-// steps of coarse + fine + position), coarse_steps, fine_steps, position_steps, procedure_steps.
+// steps of coarse + fine + position), coarse_steps, fine_steps, position_steps, insertion_steps,
+// procedure_steps.
 TrialRecord to_trial_record(const Align000Outcome& outcome, int index = 0);
 
 class Align000Trial {

@@ -1,4 +1,5 @@
 #include "assembly/jacobian_calibration_run.h"
+#include "assembly/silhouette_pair.h"
 
 #include <cmath>
 
@@ -135,7 +136,9 @@ JacobianCalibrationRun::Measurement JacobianCalibrationRun::measure() {
       result_.shifts[cam] = shift;
     }
     const auto shifted = shift_predictions(of_cam, result_.shifts.at(cam).shift_px);
-    for (const MeasuredLine& m : measure_lines(frame.image, shifted, options_.features)) {
+    std::vector<MeasuredLine> measured = measure_lines(frame.image, shifted, options_.features);
+    fit_silhouette_pairs(measured, options_.geometry.side_cameras);  // B's side lines turn together
+    for (const MeasuredLine& m : measured) {
       if (m.found) {
         out.lines[m.predicted.name] = m.found->line;
       } else {

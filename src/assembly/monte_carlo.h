@@ -25,11 +25,16 @@ struct MonteCarloOptions {
   std::uint64_t master_seed = 1;
   std::string progress_label = "trials";
   bool show_progress = true;  // a core/progress.h bar on stderr
-  // Called after each trial with its record (e.g. to log it or write it to a session).
+  // Called after each trial with its record (e.g. to log it or write it to a session), one call
+  // at a time, in the order the trials end.
   std::function<void(const TrialRecord&)> on_trial;
+  // Trials run on this many threads at once. With more than one the trial function must be safe
+  // to call from several threads (each trial its own bench; an OpenGL context per thread).
+  int jobs = 1;
 };
 
-// Runs trials 0 .. trials-1 in order. Each record's index and seed are set by the runner (the
+// Runs trials 0 .. trials-1 (in order with one job; records in index order always: the result
+// does not depend on jobs). Each record's index and seed are set by the runner (the
 // function's values are overwritten). A trial that throws gives a failed record whose reason is
 // "exception: <what>"; a failed record without a reason gets "failed (no reason given)". Throws
 // loupe::Error for trials < 0 or an empty function.

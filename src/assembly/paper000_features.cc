@@ -189,11 +189,13 @@ std::vector<MeasuredLine> measure_lines(const cv::Mat& image, const std::vector<
   for (const PredictedLine& p : predicted) {
     MeasuredLine m;
     m.predicted = p;
-    const double m_px = options.roi_margin_px;
-    const int u0 = static_cast<int>(std::floor(std::min(p.p1.x(), p.p2.x()) - m_px));
-    const int v0 = static_cast<int>(std::floor(std::min(p.p1.y(), p.p2.y()) - m_px));
-    const int u1 = static_cast<int>(std::ceil(std::max(p.p1.x(), p.p2.x()) + m_px));
-    const int v1 = static_cast<int>(std::ceil(std::max(p.p1.y(), p.p2.y()) + m_px));
+    // The margin goes across the line only: along it the search stops where the prediction
+    // does, so the fit stays off the corners and rims where the edge bends (a lever's rounded
+    // corners, A's top rim 0.1 mm above its side lines).
+    const Eigen::Vector2d n = Eigen::Vector2d(p.line.a, p.line.b).normalized() * options.roi_margin_px;
+    const Eigen::Vector2d lo = p.p1.cwiseMin(p.p2) - n.cwiseAbs(), hi = p.p1.cwiseMax(p.p2) + n.cwiseAbs();
+    const int u0 = static_cast<int>(std::floor(lo.x())), v0 = static_cast<int>(std::floor(lo.y()));
+    const int u1 = static_cast<int>(std::ceil(hi.x())), v1 = static_cast<int>(std::ceil(hi.y()));
     const cv::Rect roi = cv::Rect(u0, v0, u1 - u0, v1 - v0) & full;
     if (roi.width < 8 || roi.height < 8) {
       m.failure = p.name + ": the predicted segment lies outside " + p.camera + "'s image";

@@ -80,7 +80,7 @@ struct MeasuredLine {
 };
 
 struct FeatureMeasureOptions {
-  double roi_margin_px = 45.0;        // around the predicted segment's bounding box
+  double roi_margin_px = 45.0;        // either side of the predicted segment, across it (not along)
   double angle_tolerance_rad = 4.0 * 3.14159265358979 / 180.0;
   double max_offset_px = 40.0;        // from the predicted line
   // A found segment must be at least this fraction of the predicted one: a short piece (a blurred

@@ -112,6 +112,14 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
         {"axis_misalignment_sigma_deg", &d.axis_misalignment_deg},
         {"axis_scale_sigma_rel", &d.axis_scale_rel}};
     for (const std::string& k : t->keys()) {
+      if (k == "part_seed") {
+        const JsonNode& n = t->at(k);
+        if (!n.raw().is_number_unsigned() || n.raw().get<std::uint64_t>() >= (std::uint64_t{1} << 53)) {
+          n.fail("expected an integer in [0, 2^53)");
+        }
+        d.part_seed = n.raw().get<std::uint64_t>();
+        continue;
+      }
       bool known = false;
       for (const auto& [name, target] : keys) {
         if (k == name) {

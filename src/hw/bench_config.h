@@ -28,6 +28,10 @@ struct TruthDeviations {
   double part_scale_rel = 0.0005;      // manufacturing: isotropic scale of each part
   double axis_misalignment_deg = 0.05;
   double axis_scale_rel = 0.001;
+  // When set, the parts' departures (position, rotation, scale) draw from this seed instead of
+  // the bench's: benches with one seed and other part seeds share their cameras and stages as
+  // made (one calibration serves them all) and differ in their parts (Monte-Carlo trials).
+  std::optional<std::uint64_t> part_seed;
 };
 
 struct AxisConfig {

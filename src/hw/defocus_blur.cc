@@ -65,8 +65,9 @@ struct Span {
 // behind nearer parts and both blurs run on the cells, and the result is interpolated bilinearly
 // while it is composited over `out`, only where it is non-zero. The fill's weight and ratio vary
 // over a scale >= 6 f, so taking them per cell rather than per pixel changes nothing visible.
-void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& weight, int k, double sigma,
-                  double sigma_fill, int f, const cv::Rect& roi, const std::vector<Span>& spans, cv::Mat& out) {
+void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& weight, const cv::Mat& coverage, int k,
+                  double sigma, double sigma_fill, int f, const cv::Rect& roi, const std::vector<Span>& spans,
+                  cv::Mat& out) {
   const int rows = out.rows, cols = out.cols;
   const int gx0 = roi.x / f, gy0 = roi.y / f;
   const int cw = (roi.x + roi.width + f - 1) / f - gx0, ch = (roi.y + roi.height + f - 1) / f - gy0;
@@ -79,6 +80,7 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
     if (s.x1 < s.x0) continue;
     const std::int16_t* b = bin.ptr<std::int16_t>(y);
     const float* w = weight.ptr<float>(y);
+    const float* cv_ = coverage.ptr<float>(y);
     const float* l = radiance.ptr<float>(y);
     const int cy = y / f - gy0;
     float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
@@ -88,12 +90,13 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
       float sm = 0.0f, sn = 0.0f, sl = 0.0f;
       for (; x < xe; ++x) {
         if (b[x] < 0) continue;
+        const float c = cv_[x];
         if (b[x] == k) {
-          sm += w[x], sn += 1.0f - w[x], sl += w[x] * l[x];
+          sm += c * w[x], sn += c * (1.0f - w[x]), sl += c * w[x] * l[x];
         } else if (b[x] + 1 == k) {
-          sm += 1.0f - w[x], sl += (1.0f - w[x]) * l[x];
+          sm += c * (1.0f - w[x]), sl += c * (1.0f - w[x]) * l[x];
         } else if (b[x] > k) {
-          sn += 1.0f;
+          sn += c;
         }
       }
       pm[c] += sm, pn[c] += sn, pl[c] += sl;
@@ -210,12 +213,17 @@ double defocus_sigma_px(double coc_px, double in_focus_sigma_px) {
 }
 
 cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const cv::Mat& part_mask,
-                     float background, const DefocusBlurOptions& options) {
+                     float background, const DefocusBlurOptions& options, const cv::Mat& coverage_in) {
   options.check();
   LOUPE_CHECK(radiance.type() == CV_32FC1 && signed_coc_px.type() == CV_32FC1 &&
                   part_mask.type() == CV_8UC1 && radiance.size() == signed_coc_px.size() &&
                   radiance.size() == part_mask.size(),
               "defocus_blur: radiance/CoC CV_32FC1 and mask CV_8UC1 of one size");
+  LOUPE_CHECK(coverage_in.empty() || (coverage_in.type() == CV_32FC1 && coverage_in.size() == radiance.size()),
+              "defocus_blur: coverage must be CV_32FC1 of the radiance's size");
+  // Each part pixel counts by the fraction of it the parts cover (1 without a coverage image).
+  cv::Mat coverage = coverage_in;
+  if (coverage.empty()) coverage = cv::Mat(radiance.size(), CV_32FC1, cv::Scalar(1.0f));
   const int rows = radiance.rows, cols = radiance.cols;
 
   float coc_min = std::numeric_limits<float>::max(), coc_max = -coc_min;
@@ -295,7 +303,7 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
                          cv::Rect(0, 0, cols, rows);
     const int f = reduction(sigma);
     if (sigma >= options.min_sigma_px && f > 1) {
-      coarse_layer(radiance, bin, weight, k, sigma, sigma_fill, f, roi, level_spans[k], out);
+      coarse_layer(radiance, bin, weight, coverage, k, sigma, sigma_fill, f, roi, level_spans[k], out);
       continue;
     }
     // m: membership in layer k; n: coverage by nearer layers (which hide layer k's continuation).
@@ -304,6 +312,7 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
     for (int r = 0; r < roi.height; ++r) {
       const std::int16_t* b = bin.ptr<std::int16_t>(r + roi.y) + roi.x;
       const float* w = weight.ptr<float>(r + roi.y) + roi.x;
+      const float* cv_ = coverage.ptr<float>(r + roi.y) + roi.x;
       const float* l = radiance.ptr<float>(r + roi.y) + roi.x;
       float* pm = m.ptr<float>(r);
       float* pn = n.ptr<float>(r);
@@ -318,6 +327,7 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
           } else if (b[x] > k) {
             nk = 1.0f;
           }
+          mk *= cv_[x], nk *= cv_[x];
         }
         pm[x] = mk, pn[x] = nk, pl[x] = mk * l[x];
         any_nearer |= nk > 0.0f;

@@ -31,9 +31,12 @@ struct DefocusBlurOptions {
 
 // radiance: CV_32FC1; signed_coc_px: CV_32FC1 CoC diameters in pixels (sign: behind the focal
 // plane positive), read only where part_mask (CV_8UC1) is non-zero; elsewhere the image shows a
-// uniform background of radiance `background`. Returns the blurred CV_32FC1 radiance.
+// uniform background of radiance `background`. coverage (CV_32FC1 in [0, 1], optional): the
+// fraction of each part pixel the parts cover (render/renderer.h); a pixel a silhouette crosses
+// then shows part and background in proportion, so the edge keeps its sub-pixel position. Empty:
+// every part pixel is covered whole. Returns the blurred CV_32FC1 radiance.
 cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const cv::Mat& part_mask,
-                     float background, const DefocusBlurOptions& options);
+                     float background, const DefocusBlurOptions& options, const cv::Mat& coverage = cv::Mat());
 
 // Gaussian sigma (px) of the blur a pixel of CoC diameter `coc_px` gets.
 double defocus_sigma_px(double coc_px, double in_focus_sigma_px);

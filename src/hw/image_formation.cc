@@ -27,6 +27,34 @@ cv::Mat part_mask_of(const RenderResult& r) {
   return r.depth_mm != 0.0f;
 }
 
+// Pixels a silhouette crosses without covering their centre have no depth or radiance in the
+// rendering (both are sampled at pixel centres). Where the coverage pass says a part covers some
+// of such a pixel, it joins the part pixels with the depth and radiance of a neighbour whose
+// centre is covered (4-neighbours first, then diagonals); one without any such neighbour (a sliver
+// thinner than a pixel) is left out.
+void extend_to_covered_edges(const cv::Mat& coverage, cv::Mat& mask, cv::Mat& depth, cv::Mat& light) {
+  const cv::Mat centre = mask.clone();
+  mask = mask.clone();
+  depth = depth.clone();
+  static constexpr int kDu[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, kDv[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+  for (int r = 0; r < mask.rows; ++r) {
+    const float* c = coverage.ptr<float>(r);
+    const std::uint8_t* m0 = centre.ptr<std::uint8_t>(r);
+    std::uint8_t* m = mask.ptr<std::uint8_t>(r);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (m0[x] || c[x] <= 0.0f) continue;
+      for (int k = 0; k < 8; ++k) {
+        const int u = x + kDu[k], v = r + kDv[k];
+        if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !centre.at<std::uint8_t>(v, u)) continue;
+        m[x] = 255;
+        depth.at<float>(r, x) = depth.at<float>(v, u);
+        light.at<float>(r, x) = light.at<float>(v, u);
+        break;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void ImagingOptions::check() const {
@@ -245,15 +273,23 @@ cv::Mat ImageFormer::form(const RenderResult& rendering, std::uint64_t frame_ind
   cv::Mat light = radiance(rendering);
   const float background = static_cast<float>(
       options_.illumination == Illumination::kBackLight ? options_.back_light_level : options_.background_level);
+  cv::Mat mask = part_mask_of(rendering);
+  cv::Mat depth = rendering.depth_mm;
+  const cv::Mat& coverage = rendering.coverage;
+  if (!coverage.empty()) {
+    if (coverage.type() != CV_32FC1 || coverage.size() != light.size()) {
+      throw Error("image formation for camera " + camera_.name + ": the rendering's coverage must be CV_32FC1 of the camera's size");
+    }
+    extend_to_covered_edges(coverage, mask, depth, light);
+  }
   if (options_.defocus) {
     const DefocusModel model = defocus_model(camera_, options_, focus_mm(rendering));
-    const cv::Mat mask = part_mask_of(rendering);
     cv::Mat coc(light.size(), CV_32FC1, cv::Scalar(0));
     // Depths outside the rendered range are glitches of the depth read-back (seen: single
     // pixels far behind the camera); they must not open a huge blur level.
     const float z_lo = static_cast<float>(camera_.near_mm), z_hi = static_cast<float>(camera_.far_mm);
     for (int r = 0; r < coc.rows; ++r) {
-      const float* z = rendering.depth_mm.ptr<float>(r);
+      const float* z = depth.ptr<float>(r);
       const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
       float* c = coc.ptr<float>(r);
       for (int x = 0; x < coc.cols; ++x)
@@ -261,7 +297,17 @@ cv::Mat ImageFormer::form(const RenderResult& rendering, std::uint64_t frame_ind
     }
     DefocusBlurOptions blur = options_.blur;
     blur.in_focus_sigma_px = model.in_focus_sigma_px;
-    light = defocus_blur(light, coc, mask, background, blur);
+    light = defocus_blur(light, coc, mask, background, blur, coverage);
+  } else if (!coverage.empty()) {
+    // In focus: a pixel a silhouette crosses shows part and background in proportion.
+    for (int r = 0; r < light.rows; ++r) {
+      const float* c = coverage.ptr<float>(r);
+      const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
+      float* l = light.ptr<float>(r);
+      for (int x = 0; x < light.cols; ++x) {
+        if (m[x]) l[x] = c[x] * l[x] + (1.0f - c[x]) * background;
+      }
+    }
   }
   if (warp_) light = warp_->apply(light, cv::INTER_LINEAR, cv::Scalar::all(background));
   cv::multiply(light, electrons_per_radiance_, light);

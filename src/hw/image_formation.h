@@ -100,8 +100,11 @@ class ImageFormer {
   ImageFormer& operator=(ImageFormer&&) noexcept;
 
   // rendering: depth_mm (CV_32FC1) and, for the ring light, color (CV_8UC3, BGR) of the camera's
-  // size; mask (CV_8UC1) where it has one, else parts are where depth_mm != 0. The rendering is
-  // the ideal (undistorted) image. Returns CV_8UC1. Same seed and frame_index: same frame.
+  // size; mask (CV_8UC1) where it has one, else parts are where depth_mm != 0; coverage
+  // (CV_32FC1) where it has one: then a pixel a silhouette crosses shows part and background in
+  // the proportion the part covers it, and silhouettes keep their sub-pixel position (without it
+  // a near-vertical edge snaps to whole pixels for hundreds of rows). The rendering is the ideal
+  // (undistorted) image. Returns CV_8UC1. Same seed and frame_index: same frame.
   cv::Mat form(const RenderResult& rendering, std::uint64_t frame_index) const;
 
   // The intermediate stages, for tests and tools.

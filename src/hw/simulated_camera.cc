@@ -43,6 +43,7 @@ Frame SimulatedCamera::grab() {
   request.color = configured_.illumination == Illumination::kRingLight;
   request.depth = true;
   request.mask = true;
+  request.coverage = true;  // sub-pixel silhouettes (image_formation.h)
   renderer_.render_into(scene, camera, request, rendering_);
   if (!former_) rebuild_former();
   Frame frame;

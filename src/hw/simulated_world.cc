@@ -53,15 +53,25 @@ SimulatedWorld::SimulatedWorld(const BenchConfig& config) : config_(config) {
   const TruthDeviations& d = config_.truth;
   std::normal_distribution<double> unit(0.0, 1.0);
 
-  // Parts as made: scaled about their own origin, placed slightly off.
+  // Parts as made: scaled about their own origin, placed slightly off. With a part seed they draw
+  // from it; the bench's generator then makes the same draws as without one (and discards them),
+  // so the cameras and stages below come out exactly as the bench's seed alone makes them.
   truth_initial_ = config_.nominal;
+  std::mt19937_64 part_rng(d.part_seed.value_or(0));
+  std::normal_distribution<double> part_unit(0.0, 1.0);
   for (auto& sm : truth_initial_.models) {
-    const double scale = 1.0 + d.part_scale_rel * unit(rng);
+    std::mt19937_64& r = d.part_seed ? part_rng : rng;
+    const double scale = 1.0 + d.part_scale_rel * (d.part_seed ? part_unit(r) : unit(r));
     part_scales_.push_back(scale);
     sm.model = scaled_copy(*sm.model, scale);
-    const Eigen::Isometry3d error = Eigen::Translation3d(small_offset(rng, d.part_position_mm)) *
-                                    Eigen::Isometry3d(small_rotation(rng, deg_to_rad(d.part_rotation_deg)));
+    const Eigen::Isometry3d error = Eigen::Translation3d(small_offset(r, d.part_position_mm)) *
+                                    Eigen::Isometry3d(small_rotation(r, deg_to_rad(d.part_rotation_deg)));
     sm.world_from_model = sm.world_from_model * error;
+    if (d.part_seed) {  // the same draws from the bench's generator, discarded
+      (void)unit(rng);
+      (void)small_offset(rng, d.part_position_mm);
+      (void)small_rotation(rng, deg_to_rad(d.part_rotation_deg));
+    }
   }
   // Cameras as mounted and as their optics really are.
   for (auto& cam : truth_initial_.cameras) {
@@ -224,6 +234,7 @@ nlohmann::json SimulatedWorld::truth_json() const {
   nlohmann::json j;
   j["time_s"] = clock_.now_s();
   j["seed"] = config_.seed;
+  if (config_.truth.part_seed) j["part_seed"] = *config_.truth.part_seed;
   for (std::size_t i = 0; i < scene.models.size(); ++i) {
     const auto& sm = scene.models[i];
     j["models"][sm.name] = {{"world_from_model", matrix_json(to_matrix(sm.world_from_model))},

@@ -130,6 +130,10 @@ struct Renderer::Impl {
   GlContext* context = nullptr;
   std::unique_ptr<GlProgram> mesh_program;
   std::unique_ptr<GlProgram> edge_program;
+  std::unique_ptr<GlProgram> coverage_program;
+  // The coverage pass: a multisampled R8 target resolved into a plain one.
+  int coverage_width = 0, coverage_height = 0, coverage_samples = 0;
+  GLuint coverage_ms_fbo = 0, coverage_ms_rb = 0, coverage_fbo = 0, coverage_tex = 0;
   std::map<const Model*, GpuModel> models;
   GLuint empty_vao = 0;
   // Framebuffer objects, reallocated when the size changes.
@@ -145,7 +149,84 @@ struct Renderer::Impl {
       for (auto& p : gpu.parts) free_part(p);
     }
     free_framebuffers();
+    free_coverage_buffers();
     if (empty_vao != 0) glDeleteVertexArrays(1, &empty_vao);
+  }
+
+  void free_coverage_buffers() {
+    glDeleteRenderbuffers(1, &coverage_ms_rb);
+    glDeleteTextures(1, &coverage_tex);
+    glDeleteFramebuffers(1, &coverage_ms_fbo);
+    glDeleteFramebuffers(1, &coverage_fbo);
+    coverage_ms_rb = coverage_tex = coverage_ms_fbo = coverage_fbo = 0;
+    coverage_width = coverage_height = 0;
+  }
+
+  void ensure_coverage_buffers(int w, int h) {
+    if (w == coverage_width && h == coverage_height) return;
+    free_coverage_buffers();
+    GLint max_samples = 1;
+    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    coverage_samples = std::clamp(max_samples, 1, 16);
+    glGenRenderbuffers(1, &coverage_ms_rb);
+    glBindRenderbuffer(GL_RENDERBUFFER, coverage_ms_rb);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, coverage_samples, GL_R8, w, h);
+    glGenFramebuffers(1, &coverage_ms_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, coverage_ms_fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, coverage_ms_rb);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      throw Error("renderer: multisampled coverage framebuffer " + std::to_string(w) + "x" + std::to_string(h) +
+                  " (" + std::to_string(coverage_samples) + " samples) is incomplete");
+    }
+    coverage_tex = make_texture(GL_R8, w, h);
+    glGenFramebuffers(1, &coverage_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, coverage_fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, coverage_tex, 0);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      throw Error("renderer: coverage framebuffer is incomplete");
+    }
+    gl_check("allocating the coverage framebuffers");
+    coverage_width = w;
+    coverage_height = h;
+  }
+
+  // Every part into the multisampled target (no depth test: coverage by any part is the union of
+  // their triangles), then resolved: each pixel the mean of its samples.
+  void draw_coverage(const Scene& scene, const Camera& camera) {
+    ensure_coverage_buffers(camera.width, camera.height);
+    glBindFramebuffer(GL_FRAMEBUFFER, coverage_ms_fbo);
+    const GLenum buffer = GL_COLOR_ATTACHMENT0;
+    glDrawBuffers(1, &buffer);
+    glViewport(0, 0, camera.width, camera.height);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_BLEND);
+    glDisable(GL_SCISSOR_TEST);
+    glEnable(GL_MULTISAMPLE);
+    const float zero[4] = {0, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, zero);
+    GlProgram& prog = *coverage_program;
+    glUseProgram(prog.id());
+    const Eigen::Matrix4f clip = to_float(clip_from_cam(camera));
+    glUniformMatrix4fv(prog.uniform("u_clip_from_cam"), 1, GL_FALSE, clip.data());
+    for (const auto& sm : scene.models) {
+      if (!sm.visible) continue;
+      if (!sm.model) throw Error("renderer: scene model '" + sm.name + "' has no model");
+      const GpuModel& gpu = gpu_model(sm.model);
+      const Eigen::Isometry3d cam_from_model = camera.cam_from_world * sm.world_from_model;
+      const Eigen::Matrix4f m = to_float(cam_from_model.matrix());
+      glUniformMatrix4fv(prog.uniform("u_cam_from_model"), 1, GL_FALSE, m.data());
+      for (const GpuPart& part : gpu.parts) {
+        glBindVertexArray(part.vao);
+        glDrawElements(GL_TRIANGLES, part.index_count, GL_UNSIGNED_INT, nullptr);
+      }
+    }
+    glDisable(GL_MULTISAMPLE);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, coverage_ms_fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, coverage_fbo);
+    glBlitFramebuffer(0, 0, camera.width, camera.height, 0, 0, camera.width, camera.height, GL_COLOR_BUFFER_BIT,
+                      GL_NEAREST);
+    gl_check("drawing the coverage pass");
   }
 
   void free_framebuffers() {
@@ -344,7 +425,7 @@ struct Renderer::Impl {
   }
 
   // Staging buffers for outputs that are converted after reading.
-  cv::Mat rgba_staging, ids_staging;
+  cv::Mat rgba_staging, ids_staging, coverage_staging;
 };
 
 Renderer::Renderer(GlContext& context) : impl_(std::make_unique<Impl>()) {
@@ -352,6 +433,7 @@ Renderer::Renderer(GlContext& context) : impl_(std::make_unique<Impl>()) {
   context.make_current();
   impl_->mesh_program = std::make_unique<GlProgram>("mesh.vert", "mesh.frag");
   impl_->edge_program = std::make_unique<GlProgram>("fullscreen.vert", "edges.frag");
+  impl_->coverage_program = std::make_unique<GlProgram>("mesh.vert", "coverage.frag");
   glGenVertexArrays(1, &impl_->empty_vao);
   GLint tex = 0, rb = 0, vp[2] = {0, 0};
   glGetIntegerv(GL_MAX_TEXTURE_SIZE, &tex);
@@ -385,6 +467,7 @@ void Renderer::render_into(const Scene& scene, const Camera& camera, const Rende
   impl_->ensure_framebuffers(camera.width, camera.height);
   impl_->draw_geometry(scene, camera, request);
   if (request.edges) impl_->draw_edges(camera, request);
+  if (request.coverage) impl_->draw_coverage(scene, camera);
 
   result.part_names = part_id_names(scene);
   const GLuint geo = impl_->geometry_fbo;
@@ -408,6 +491,13 @@ void Renderer::render_into(const Scene& scene, const Camera& camera, const Rende
   }
   if (!request.part_ids) result.part_ids.release();
   if (!request.mask) result.mask.release();
+  if (request.coverage) {
+    impl_->read(impl_->coverage_fbo, GL_COLOR_ATTACHMENT0, GL_RED, GL_UNSIGNED_BYTE, CV_8UC1, camera,
+                impl_->coverage_staging);
+    impl_->coverage_staging.convertTo(result.coverage, CV_32FC1, 1.0 / 255.0);
+  } else {
+    result.coverage.release();
+  }
   if (request.edges) {
     impl_->read(impl_->edge_fbo, GL_COLOR_ATTACHMENT0, GL_RGBA, GL_UNSIGNED_BYTE, CV_8UC4, camera,
                 impl_->rgba_staging);

@@ -19,6 +19,11 @@ struct RenderRequest {
   bool part_ids = false;
   bool mask = false;
   bool edges = false;
+  // The fraction of each pixel that parts cover, from a multisampled pass (as many samples as
+  // the context allows, up to 16; llvmpipe: 4): a silhouette's position within the pixel, which
+  // the other outputs, sampled at pixel centres, lose. Image formation needs it for edges that
+  // move by sub-pixel amounts (hw/image_formation.h).
+  bool coverage = false;
   double crease_angle_deg = 30.0;
   // Neighbours on one part whose points lie more than this many pixel footprints off each
   // other's tangent planes are on two sides of an occlusion (a silhouette within the part).
@@ -31,6 +36,7 @@ struct RenderResult {
   cv::Mat part_ids;  // CV_16UC1, 0 = background, see part_names
   cv::Mat mask;      // CV_8UC1, 255 where a pixel centre is inside a silhouette, else 0
   cv::Mat edges;     // CV_8UC1, 255 on silhouette and crease edges, else 0
+  cv::Mat coverage;  // CV_32FC1 in [0, 1]: the fraction of the pixel covered by parts
   std::vector<std::string> part_names;  // part_names[id] = "model/part"
 };
 

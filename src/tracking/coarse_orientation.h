@@ -18,8 +18,17 @@ namespace loupe::tracking {
 double mean_line_angle_difference(const std::vector<Line2d>& b_lines, const std::vector<Line2d>& a_lines,
                                   const std::string& what);
 
+// The median of the same differences (of two: their mean), for lists where one pair may be far
+// off. Same checks and errors.
+double median_line_angle_difference(const std::vector<Line2d>& b_lines, const std::vector<Line2d>& a_lines,
+                                    const std::string& what);
+
 struct CoarseOrientationLines {
   std::vector<Line2d> c1_b, c1_a;  // L_br, L_ar, r = 1..3 (pairs in the same order)
+  // C1 by the median over the levers instead of eq (7)'s mean: a lever whose outer face stands
+  // over A's bright, defocused top face has little contrast and its L_br can be 0.2 deg off,
+  // which the mean of three passes on as 0.07 deg.
+  bool c1_median = false;
   std::vector<Line2d> c2_b, c2_a;  // L_2b4, L_2b5 / L_2a4, L_2a5
   std::vector<Line2d> c3_b, c3_a;  // L_3b4, L_3b5 / L_3a4, L_3a5
 };

@@ -23,9 +23,7 @@ fs::path source_dir() {
   return dir != nullptr ? fs::path(dir) : fs::path(LOUPE_SOURCE_DIR_FALLBACK);
 }
 
-// DISABLED (2026-12-17, issue 6): `loupe run` calibrates and aligns on the paper-000 bench, but the
-// insertion touches A's groove wall (see Align000OnTheBench's disabled test), so it exits non-zero.
-TEST(RunCli, DISABLED_Align000CalibratesAlignsAndReports) {
+TEST(RunCli, Align000CalibratesAlignsAndReports) {
   const fs::path out = fs::temp_directory_path() / ("loupe_run_cli_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const std::string bench = (source_dir() / "assets/benches/paper000.json").string();
@@ -41,7 +39,10 @@ TEST(RunCli, DISABLED_Align000CalibratesAlignsAndReports) {
   const auto& p = s["procedures"][0];
   EXPECT_EQ(p["procedure"], "align000");
   EXPECT_TRUE(p["final_errors"].contains("dtheta_z_deg"));
-  EXPECT_LT(std::abs(p["final_errors"]["dx_um"].get<double>()), 2.0);
+  // An end-to-end check, not the accuracy figure (that is the trials' p95, in the issue notes):
+  // the levers have 10 um of clearance in the grooves.
+  EXPECT_LT(std::abs(p["final_errors"]["dx_um"].get<double>()), 5.0);
+  EXPECT_LT(std::abs(p["final_errors"]["dy_um"].get<double>()), 5.0);
   EXPECT_TRUE(fs::exists(out / "report.html"));
   EXPECT_TRUE(fs::exists(out / "calibration.yml"));
   EXPECT_TRUE(fs::exists(out / "align000_session" / "log.jsonl"));

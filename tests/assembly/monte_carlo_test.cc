@@ -4,6 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <mutex>
+#include <set>
+#include <thread>
+
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -74,6 +79,45 @@ TEST(MonteCarlo, AThrowingTrialFailsWithItsReasonAndTheRestGoOn) {
   EXPECT_EQ(records[9].index, 9);
   EXPECT_EQ(records[9].scalars.at("steps"), 9.0);
   EXPECT_DOUBLE_EQ(success_rate(records), 0.7);
+}
+
+// Three jobs: every trial runs once, on several threads, and the records come back in index
+// order with the same seeds and values as one job gives.
+TEST(MonteCarlo, JobsRunTheSameTrialsOnSeveralThreads) {
+  MonteCarloOptions options;
+  options.trials = 30;
+  options.master_seed = 5;
+  options.show_progress = false;
+  std::mutex m;
+  std::set<std::thread::id> threads;
+  int calls = 0;
+  auto trial = [&](int index, std::uint64_t seed) {
+    {
+      const std::lock_guard<std::mutex> lock(m);
+      threads.insert(std::this_thread::get_id());
+      ++calls;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    TrialRecord r;
+    r.success = index % 7 != 0;
+    r.scalars["value"] = static_cast<double>(seed % 1000);
+    return r;
+  };
+  const auto one = run_monte_carlo(trial, options);
+  options.jobs = 3;
+  threads.clear();
+  const auto three = run_monte_carlo(trial, options);
+  EXPECT_EQ(calls, 60);
+  EXPECT_GT(threads.size(), 1u);
+  ASSERT_EQ(three.size(), one.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(three[i].index, static_cast<int>(i));
+    EXPECT_EQ(three[i].seed, one[i].seed);
+    EXPECT_EQ(three[i].success, one[i].success);
+    EXPECT_EQ(three[i].scalars.at("value"), one[i].scalars.at("value"));
+  }
+  options.jobs = 0;
+  EXPECT_THROW(run_monte_carlo(trial, options), Error);
 }
 
 TEST(MonteCarlo, RefusesBadOptions) {

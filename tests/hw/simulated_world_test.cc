@@ -47,6 +47,34 @@ TEST(SimulatedWorld, SameSeedSameWorldOtherSeedAnother) {
   EXPECT_NE(SimulatedWorld(config).truth_json(), a);
 }
 
+// Monte-Carlo trials share one bench as made (one calibration) and vary its parts: a part seed
+// changes the parts only, and leaves the cameras exactly as the bench's seed alone makes them.
+TEST(SimulatedWorld, APartSeedChangesThePartsAndNothingElse) {
+  BenchConfig plain = load_bench_config(bench_file("paper000.json"));
+  BenchConfig a = plain, b = plain;
+  a.truth.part_seed = 11;
+  b.truth.part_seed = 12;
+  const Scene tp = SimulatedWorld(plain).true_scene(), ta = SimulatedWorld(a).true_scene(),
+              tb = SimulatedWorld(b).true_scene();
+  for (const auto& cam : tp.cameras) {
+    EXPECT_TRUE(ta.camera(cam.name).cam_from_world.isApprox(cam.cam_from_world, 0.0)) << cam.name;
+    EXPECT_TRUE(tb.camera(cam.name).cam_from_world.isApprox(cam.cam_from_world, 0.0)) << cam.name;
+    EXPECT_EQ(ta.camera(cam.name).telecentric().sx, cam.telecentric().sx) << cam.name;
+  }
+  for (const auto& m : tp.models) {
+    const Eigen::Vector3d pa = ta.model(m.name).world_from_model.translation();
+    const Eigen::Vector3d pb = tb.model(m.name).world_from_model.translation();
+    EXPECT_GT((pa - pb).norm(), 1e-6) << m.name;
+    EXPECT_GT((pa - m.world_from_model.translation()).norm(), 1e-6) << m.name;
+  }
+  // The same part seed gives the same parts.
+  const Scene ta2 = SimulatedWorld(a).true_scene();
+  for (const auto& m : ta.models) {
+    EXPECT_TRUE(ta2.model(m.name).world_from_model.isApprox(m.world_from_model, 0.0)) << m.name;
+  }
+  EXPECT_EQ(SimulatedWorld(a).truth_json().at("part_seed"), 11);
+}
+
 TEST(SimulatedWorld, AStageMoveCarriesItsPartsAndCameraByTheTrueTravel) {
   const BenchConfig config = load_bench_config(bench_file("paper002.json"));
   SimulatedWorld world(config);

@@ -75,6 +75,24 @@ TEST(CoarseOrientation, MeanAngleDifferenceIsWrappedModuloPi) {
   EXPECT_THROW(mean_line_angle_difference({}, {}, "test"), Error);
 }
 
+// The median leaves one lever far off out: three levers 0.02, 0.03 and 0.25 deg off (the last
+// one over A's top face) give 0.03 where the mean says 0.1; two give their mean.
+TEST(CoarseOrientation, MedianOverTheLeversIgnoresOneFarOff) {
+  const Line2d a = Line2d::through_points({0, 0}, {100, 0});
+  auto turned = [](double deg) { return Line2d::through_points({0, 0}, {100, 100 * std::tan(deg_to_rad(deg))}); };
+  const std::vector<Line2d> b = {turned(0.02), turned(0.25), turned(0.03)};
+  EXPECT_NEAR(rad_to_deg(median_line_angle_difference(b, {a, a, a}, "test")), 0.03, 1e-9);
+  EXPECT_NEAR(rad_to_deg(mean_line_angle_difference(b, {a, a, a}, "test")), 0.1, 1e-9);
+  EXPECT_NEAR(rad_to_deg(median_line_angle_difference({b[0], b[1]}, {a, a}, "test")), 0.135, 1e-9);
+  EXPECT_THROW(median_line_angle_difference(b, {a}, "test"), Error);
+  CoarseOrientationLines lines;
+  lines.c1_b = b;
+  lines.c1_a = {a, a, a};
+  lines.c2_b = lines.c2_a = lines.c3_b = lines.c3_a = {a, a};
+  lines.c1_median = true;
+  EXPECT_NEAR(rad_to_deg(coarse_orientation(lines, Eigen::Matrix3d::Identity()).image_error_rad(0)), 0.03, 1e-9);
+}
+
 TEST(CoarseOrientation, RecoversAKnownRotationThroughJ1) {
   // Paper 000's J1 (eq 16); B's lines differ from A's by J1 * rotation in each camera.
   Eigen::Matrix3d j1;

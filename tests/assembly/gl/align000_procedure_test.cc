@@ -80,12 +80,7 @@ class Align000OnTheBench : public ::testing::Test {
   std::filesystem::path folder_;
 };
 
-// DISABLED (2026-12-17, issue 6): the alignment now runs to its end on this bench (seed 3: from
-// 1.6 deg and 86 um to 0.058 deg and 3.0 um true error, 26 control steps), but the insertion, along
-// A's axis as C2 and C3 see it, touches A's groove wall at 2.8 mm of the 3 mm: the true position
-// error (3 um) is above the paper's 2 um although the estimate says below 0.6 um, a bias in A's
-// feature lines (eqs 13-14) and silhouette angles (up to 0.14 deg). See the issue notes.
-TEST_F(Align000OnTheBench, DISABLED_AlignsAndInsertsWithinThePapersErrorsPausedAndResumedOnTheWay) {
+TEST_F(Align000OnTheBench, AlignsAndInsertsWithinThePapersErrorsPausedAndResumedOnTheWay) {
   const AlignmentError before = alignment_error(bench_->world().true_scene());
   {
     Session session(folder_);
@@ -103,6 +98,7 @@ TEST_F(Align000OnTheBench, DISABLED_AlignsAndInsertsWithinThePapersErrorsPausedA
     EXPECT_EQ(bench_->world().clock().now_s(), t);
     p.resume();
     for (int k = 0; k < 80 && !is_finished(p.state()); ++k) p.step();
+    std::cout << "[ align000 ] insertion cycles " << p.counts().insertion << ", stage " << p.stage() << ": " << p.reason() << "\n";
     ASSERT_TRUE(p.final_truth()) << p.stage() << ": " << p.reason();
     const AlignmentError& e = *p.final_truth();
     std::cout << "[ align000 ] before: " << before.orientation_error_deg() << " deg, " << before.position_error_um()

@@ -62,7 +62,10 @@ TEST(JacobianCalibrationRun, EstimatesTheTrueJacobiansAndPassesTheVBCheck) {
   const nlohmann::json axes = bench.world().truth_json()["axes"];
 
   JacobianCalibrationOptions options;
-  options.moves_per_direction = 2;  // the fewest the plan allows, to keep the test short
+  // The default plan (3 moves per direction): with the fewest it allows (2), one sample per axis
+  // and direction is fitted, and C2's tip line (two defocused levers 2.2 mm apart in depth tie
+  // for B's left side there) takes J3's C2 v row 3.1 % off.
+  options.moves_per_direction = JacobianCalibrationOptions{}.moves_per_direction;
   JacobianCalibrationRun run(bench, config, options);
   for (int guard = 0; !is_finished(run.state()) && guard < 100000; ++guard) run.step();
   ASSERT_EQ(run.state(), ProcedureState::kSucceeded) << run.reason();
@@ -101,8 +104,8 @@ TEST(JacobianCalibrationRun, EstimatesTheTrueJacobiansAndPassesTheVBCheck) {
             << " um; frames " << r.frames << ", line searches failed " << r.lines_not_found.size() << "\n";
   for (const auto& miss : r.lines_not_found) std::cout << "  " << miss << "\n";
 
-  // With 2 moves per direction, one sample per axis and direction is fitted (the other follows a
-  // reversal): line angles good to ~0.03 deg on 1 deg steps and corners good to ~1 px on 43 px
+  // With 3 moves per direction, two samples per axis and direction are fitted (the first follows
+  // a reversal): line angles good to ~0.03 deg on 1 deg steps and corners good to ~1 px on 43 px
   // steps bound what the fit can do, to ~0.05 in J1 and ~3 % in a row of J3.
   EXPECT_LT((r.j1 - j1_true).cwiseAbs().maxCoeff(), 0.06);
   for (int i = 0; i < 2; ++i) EXPECT_LT((r.j2.row(i) - j2_true.row(i)).norm(), 0.01 * j2_true.row(i).norm()) << i;

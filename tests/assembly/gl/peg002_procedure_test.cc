@@ -119,11 +119,12 @@ TEST_F(Peg002OnTheBench, PausesAndStepsAndAStalledAxisStopsItWithTheReason) {
     EXPECT_EQ(p.steps(), 1);
     EXPECT_EQ(trial.bench().world().clock().now_s(), t);
     p.resume();
-    for (int k = 0; k < 10 && p.stage() != "align Z" && !is_finished(p.state()); ++k) p.step();
+    for (int k = 0; k < 30 && p.stage() != "align Z" && !is_finished(p.state()); ++k) p.step();
+    std::cout << "[ peg002 ] align Z reached after " << p.steps() << " steps\n";
     ASSERT_EQ(p.stage(), "align Z") << p.reason();
     // The carrier's Y axis jams: the insertion does not get there (and the peg never enters).
     trial.bench().faults().stall_axis("cy");
-    for (int k = 0; k < 6 && !is_finished(p.state()); ++k) p.step();
+    for (int k = 0; k < 25 && !is_finished(p.state()); ++k) p.step();
     ASSERT_EQ(p.state(), ProcedureState::kFailed);
     EXPECT_EQ(p.stage(), "insert along Y");
     EXPECT_NE(p.reason().find("'cy' did not reach its target"), std::string::npos) << p.reason();

@@ -2,10 +2,13 @@
 // background, at sizes up to the microscope cameras' 2448 x 2050.
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/pose.h"
+#include "core/units.h"
 #include "gl_test_support.h"
 
 namespace loupe {
@@ -147,6 +150,60 @@ TEST(Renderer, TelecentricFullMicroscopeFrame) {
   const RenderResult r = shared_renderer().render(scene, cam, req);
   ASSERT_EQ(r.mask.size(), cv::Size(2448, 2050));
   EXPECT_EQ(cv::countNonZero(r.mask), 2000 * 1000);  // 2 x 1 mm at 1000 px/mm, pixel-centre rule
+}
+
+// The coverage pass: a box edge tilted 0.1 deg from a pixel column. The pixel-centre mask keeps
+// it on one column for 570 rows at a time, so a line through the mask's per-row edge is far off;
+// the covered fraction of each pixel carries the edge's sub-pixel position: per row, the edge lies
+// at the column where the covered fractions sum to it, and a line through those recovers the tilt
+// and offset.
+TEST(Renderer, CoverageKeepsASilhouetteSubPixelPosition) {
+  Scene scene;
+  const double tilt = deg_to_rad(0.1);
+  scene.models.push_back({"box", box_model({1, 3, 1}),
+                          make_isometry(Eigen::Matrix3d(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitZ())), {0.3003, 0, 0})});
+  Camera cam;
+  cam.name = "C";
+  cam.width = 800;
+  cam.height = 1400;
+  cam.intrinsics = TelecentricIntrinsics{1000, 1000, 399.5, 699.5};  // 1 um per px
+  cam.cam_from_world = make_isometry(Eigen::Matrix3d::Identity(), {0, 0, 10});
+  cam.near_mm = 0;
+  cam.far_mm = 20;
+  RenderRequest req;
+  req.color = false;
+  req.mask = true;
+  req.coverage = true;
+  const RenderResult r = shared_renderer().render(scene, cam, req);
+  ASSERT_EQ(r.coverage.type(), CV_32FC1);
+  ASSERT_EQ(r.coverage.size(), cv::Size(cam.width, cam.height));
+  // The box's left face (x = -0.5 in its frame) turned by t, at world y: x = x0 - 0.5 / cos t - y tan t.
+  auto true_u = [&](double v) {
+    const double y = (v - 699.5) / 1000.0;
+    return 399.5 + 1000.0 * (0.3003 - 0.5 / std::cos(tilt) - y * std::tan(tilt));
+  };
+  double max_cov_err = 0, max_mask_err = 0;
+  for (int v = 300; v < 1100; v += 10) {
+    // Pixels are covered right of the edge: the edge lies at (last column + 0.5) - covered sum.
+    double covered = 0, masked = 0;
+    for (int u = 0; u < 400; ++u) {
+      covered += r.coverage.at<float>(v, u);
+      masked += r.mask.at<std::uint8_t>(v, u) ? 1.0 : 0.0;
+    }
+    const double edge_cov = 399.5 - covered, edge_mask = 399.5 - masked;
+    max_cov_err = std::max(max_cov_err, std::abs(edge_cov - true_u(v)));
+    max_mask_err = std::max(max_mask_err, std::abs(edge_mask - true_u(v)));
+  }
+  std::cout << "[ coverage ] edge position error: coverage " << max_cov_err << " px, pixel-centre mask " << max_mask_err
+            << " px\n";
+  EXPECT_LT(max_cov_err, 0.2);  // 4 samples per pixel on llvmpipe: within an eighth of a pixel, plus rounding
+  EXPECT_GT(max_mask_err, 0.3);
+  // Fully inside and outside.
+  EXPECT_FLOAT_EQ(r.coverage.at<float>(700, 600), 1.0f);
+  EXPECT_FLOAT_EQ(r.coverage.at<float>(700, 20), 0.0f);
+  // Not asked for: not returned.
+  req.coverage = false;
+  EXPECT_TRUE(shared_renderer().render(scene, cam, req).coverage.empty());
 }
 
 TEST(Renderer, RejectsImpossibleCameras) {
