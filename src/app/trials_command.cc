@@ -6,6 +6,7 @@
 // position_error_um {p50, p95, max}, steps {p50, max}, all against the truth) and DIR/report.html.
 // --jobs N runs N trials at once, each worker thread with its own EGL context.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -57,8 +58,6 @@ void run_align000_trials(const TrialsArgs& a) {
   // One bench as made (the master seed's cameras and stages), calibrated once as a lab would;
   // each trial has its own parts, initial poses and noise.
   options.bench_seed = a.seed;
-  // Calibrated once, so with the full plan (3 moves per direction) rather than a trial's 2.
-  options.jacobians.moves_per_direction = assembly::JacobianCalibrationOptions{}.moves_per_direction;
   options.check();
   if (!a.quiet) std::cout << "align000: calibrating the Jacobians on the bench of seed " << a.seed << " ..." << std::endl;
   assembly::Align000Calibration calibration;
@@ -74,6 +73,14 @@ void run_align000_trials(const TrialsArgs& a) {
   mc.master_seed = a.seed;
   mc.progress_label = "align000 trials";
   mc.jobs = a.jobs;
+  // One line per trial as it ends (the bar alone says nothing of why a trial failed).
+  mc.on_trial = [&](const assembly::TrialRecord& r) {
+    if (a.quiet) return;
+    auto value = [&](const char* k) { return r.scalars.count(k) ? r.scalars.at(k) : std::nan(""); };
+    std::cerr << "\ntrial " << r.index << " (seed " << r.seed << "): " << (r.success ? "inserted" : "FAILED: " + r.failure_reason)
+              << "; orientation " << value("orientation_error_deg") << " deg, position " << value("position_error_um")
+              << " um, steps " << value("steps") << "\n";
+  };
   mc.show_progress = !a.quiet;
   const auto trials = assembly::run_monte_carlo(
       [&](int index, std::uint64_t seed) {

@@ -6,12 +6,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <Eigen/SVD>
 #include <opencv2/imgproc.hpp>
 
 #include "assembly/jacobian_calibration_run.h"
 #include "calib/calibration_set.h"
 #include "core/error.h"
 #include "hw/simulated_bench.h"
+#include "tracking/feature_lines_000.h"
 #include "tracking/position_error_000.h"
 
 namespace loupe::assembly {
@@ -88,8 +90,8 @@ Align000Options Align000Options::fast() {
   Align000Options o;
   o.orientation_gains = {0.0, 1.0};
   o.position_gains = {0.0, 1.0};
-  // Single-frame orientation estimates scatter by about 0.02 deg (line angles to ~0.03 deg): a
-  // tighter threshold would chase noise.
+  // The orientation estimates (line angles good to a few hundredths of a degree) scatter by
+  // about 0.02 deg from cycle to cycle: a tighter threshold would chase that.
   o.coarse_threshold_rad = deg_to_rad(0.03);
   // One manipulator step: below it the stage cannot follow (and its 2 um backlash makes a
   // reversal cost two steps).
@@ -113,7 +115,11 @@ void Align000Options::check() const {
   if (!(move_time_factor >= 1) || !(move_time_margin_s >= 0)) throw Error("align000: move time factor must be >= 1, margin >= 0");
   if (!(target_tolerance_steps >= 0.5)) throw Error("align000: target_tolerance_steps must be >= 0.5");
   if (!(max_insertion_tilt_deg > 0 && max_insertion_tilt_deg < 10)) throw Error("align000: max_insertion_tilt_deg must be in (0, 10)");
-  if (frames_per_cycle < 1 || frames_per_cycle > 15) throw Error("align000: frames_per_cycle must be in [1, 15]");
+  if (!(focus_probe_mm >= 0 && focus_probe_mm <= 2)) throw Error("align000: focus_probe_mm must be in [0, 2]");
+  if (frames_per_cycle < 1 || frames_per_cycle > 15 || insertion_frames < 1 || insertion_frames > 15 ||
+      focus_probe_frames < 1 || focus_probe_frames > 15) {
+    throw Error("align000: frames_per_cycle, insertion_frames and focus_probe_frames must be in [1, 15]");
+  }
   if (!(insertion_step_mm > 0) || !(insertion_tolerance_mm > 0) || !(insertion_visible_margin_mm >= 0) ||
       !(insertion_min_visible_mm > 0.2) || insertion_extra_cycles < 1) {
     throw Error("align000: insertion step and tolerance must be > 0, the visible lever > 0.2 mm, extra cycles >= 1");
@@ -366,6 +372,7 @@ void Align000Procedure::do_step() {
         if (is_finished(state())) return;
         measure_b();
         break;
+      case Phase::kFocusShift: measure_focus_shift(); break;
       case Phase::kMoveOut: move_out(); break;
       case Phase::kRefocusA: refocus_a(); break;
       case Phase::kMeasureA: measure_a(); break;
@@ -410,6 +417,52 @@ void Align000Procedure::measure_b() {
   std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
   const Lines b = measure(images, predicted, "B before alignment", shifts_);
   snapshot(images, b, "before alignment");
+  phase_ = options_.focus_probe_mm > 0 ? Phase::kFocusShift : Phase::kMoveOut;
+}
+
+void Align000Procedure::measure_focus_shift() {
+  enter_stage("focus drive's image shift");
+  const double f0 = bench_.motion().status(focus_axis_).target;
+  std::vector<Lines> at;  // B's C1 lines with the drive at f0 - probe, f0 + probe
+  for (const double offset : {-options_.focus_probe_mm, options_.focus_probe_mm}) {
+    move_axes({{focus_axis_, f0 + offset}}, "probe the focus drive's image shift");
+    auto predicted = lines_of_camera(predict_b_lines(nominal_now(), options_.geometry), cam1_);
+    std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
+    std::vector<Lines> frames;
+    for (int k = 0; k < options_.focus_probe_frames; ++k) {
+      Images images;
+      hw::Frame frame = bench_.camera(cam1_).grab();
+      if (frame.image.empty()) throw Error("camera '" + cam1_ + "' delivered an empty frame");
+      images.by_camera[cam1_] = frame.image;
+      frames.push_back(measure(images, predicted, "B's C1 lines, focus drive " + std::to_string(offset) + " mm", shifts_));
+    }
+    at.push_back(median_of_lines(frames));
+  }
+  move_axes({{focus_axis_, f0}}, "focus C1 back on B's levers");
+  // Each line moved by s (px): a s_x + b s_y = c_minus - c_plus; B's lever faces and sides run
+  // in six directions, so the least squares is well posed.
+  Eigen::MatrixXd m(0, 2);
+  Eigen::VectorXd rhs(0);
+  for (const auto& [name, minus] : at[0]) {
+    const auto it = at[1].find(name);
+    if (it == at[1].end()) continue;
+    Line2d plus = it->second.line;
+    if (plus.a * minus.line.a + plus.b * minus.line.b < 0) plus = Line2d{-plus.a, -plus.b, -plus.c};
+    m.conservativeResize(m.rows() + 1, 2);
+    rhs.conservativeResize(rhs.rows() + 1);
+    m.row(m.rows() - 1) << minus.line.a, minus.line.b;
+    rhs(rhs.rows() - 1) = minus.line.c - plus.c;
+  }
+  if (m.rows() < 3) throw Error("missing features: too few of B's C1 lines at both focus probes (" + std::to_string(m.rows()) + ")");
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(m, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  if (!(svd.singularValues()(1) > 0.2 * svd.singularValues()(0))) {
+    throw Error("the focus probe's lines do not fix an image shift (they are nearly parallel)");
+  }
+  const Eigen::Vector2d shift = svd.solve(rhs);
+  focus_shift_px_per_mm_ = shift / (2.0 * options_.focus_probe_mm);
+  log_estimate("focus drive's image shift in C1 (px per mm of travel)", nlohmann::json::object(),
+               {{"px_per_mm", vec_json(focus_shift_px_per_mm_)}, {"lines", m.rows()},
+                {"rms_px", std::sqrt((m * shift - rhs).squaredNorm() / static_cast<double>(m.rows()))}});
   phase_ = Phase::kMoveOut;
 }
 
@@ -450,6 +503,17 @@ void Align000Procedure::measure_a() {
   const auto predicted = predict_a_lines(scene, options_.geometry);
   locate(images, predicted, "A", a_shifts_);
   a_lines_ = measure(images, predicted, "A (B out of view)", a_shifts_);
+  // C1 moved sideways with the refocus (measure_focus_shift): A's C1 lines and region are taken
+  // back into the image C1 has when focused on B, where B's lines are measured.
+  const Eigen::Vector2d refocus_shift =
+      focus_shift_px_per_mm_ * (bench_.motion().status(focus_axis_).target - focus_b_);
+  for (auto& [name, l] : a_lines_) {
+    if (name.size() == 4 && name.rfind("L_a", 0) == 0) {  // L_a1..3, C1's
+      l.line = tracking::shifted(l.line, -refocus_shift);
+      l.p1 -= refocus_shift;
+      l.p2 -= refocus_shift;
+    }
+  }
   PredictedCircle contour = predict_a_contour(scene, options_.geometry);
   if (const auto it = a_shifts_.find(cam1_); it != a_shifts_.end()) contour.centre += it->second;
   const cv::Mat& c1 = images.by_camera.at(cam1_);
@@ -458,6 +522,12 @@ void Align000Procedure::measure_a() {
                                 static_cast<int>(2 * r), static_cast<int>(2 * r)) &
                        cv::Rect(0, 0, c1.cols, c1.rows);
   region_ = tracking::otsu_region(c1, roi);
+  if (refocus_shift.norm() > 0.0) {
+    const cv::Mat back = (cv::Mat_<double>(2, 3) << 1, 0, -refocus_shift.x(), 0, 1, -refocus_shift.y());
+    cv::warpAffine(region_, region_, back, region_.size(), cv::INTER_NEAREST);
+  }
+  log_estimate("A's C1 lines and region moved back by the refocus shift (px)", nlohmann::json::object(),
+               {{"shift_px", vec_json(-refocus_shift)}});
   log_.log(record_kind::kMeasurement, {{"what", "A's region R (Otsu)"}, {"pixels", cv::countNonZero(region_)},
                                        {"roi", {roi.x, roi.y, roi.width, roi.height}}});
   phase_ = Phase::kMoveBack;
@@ -723,7 +793,7 @@ Eigen::Vector2d Align000Procedure::insertion_lateral_error() {
   auto predicted = predict_b_lines(nominal_now(), g);
   std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
   std::vector<Lines> frames;
-  for (int k = 0; k < options_.frames_per_cycle; ++k) {
+  for (int k = 0; k < options_.insertion_frames; ++k) {
     Images images;
     for (const std::string& cam : {cam2_, cam3_}) {
       hw::Frame frame = bench_.camera(cam).grab();

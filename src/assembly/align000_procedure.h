@@ -86,6 +86,14 @@ struct Align000Options {
   // Coarse orientation in C1 by the median of the levers' angle differences instead of eq (7)'s
   // mean (tracking/coarse_orientation.h).
   bool coarse_c1_median = false;
+  // C1's focus drive moves C1 along its optical axis only as far as the drive is aligned with it:
+  // 0.1 deg off moves C1 8 um sideways over the 4.5 mm refocus from B to A, which A's C1 lines
+  // would carry into the groove points and the position. Before B moves out, C1's image of B is
+  // measured with the drive focus_probe_mm either side of B's focus (focus_probe_frames frames
+  // each, median lines) and the image shift per mm of drive travel fitted from B's C1 lines; A's
+  // C1 lines and region are then moved back by it. 0: off (the paper's procedure).
+  double focus_probe_mm = 0.4;
+  int focus_probe_frames = 3;
   // Frames measured per control cycle, each line their median (line_median.h): one frame's
   // lines scatter by about 0.05 deg and half a pixel, which a deadbeat controller chases.
   int frames_per_cycle = 1;
@@ -108,6 +116,8 @@ struct Align000Options {
   double insertion_visible_margin_mm = 0.15;
   double insertion_min_visible_mm = 0.6;
   int insertion_extra_cycles = 4;
+  // Frames per insertion cycle (C2 and C3 only; each line their median, as frames_per_cycle).
+  int insertion_frames = 1;
   double b_length_mm = 30.0;
   // Manipulator travel that takes B out of the three views (X, Y; each within the max step).
   Eigen::Vector2d out_of_view_mm{5.0, 5.0};
@@ -194,7 +204,7 @@ class Align000Procedure : public Procedure {
   void on_transition(const std::string& what) override { log_.transition(what); }
 
  private:
-  enum class Phase { kMeasureB, kMoveOut, kRefocusA, kMeasureA, kMoveBack, kServo, kInsert, kDone };
+  enum class Phase { kMeasureB, kFocusShift, kMoveOut, kRefocusA, kMeasureA, kMoveBack, kServo, kInsert, kDone };
   enum class Servo { kCoarse, kFine, kFeatureLines, kPosition };
   struct Images {
     std::map<std::string, cv::Mat> by_camera;
@@ -220,6 +230,7 @@ class Align000Procedure : public Procedure {
   std::optional<nlohmann::json> truth_json() const;
 
   void measure_b();
+  void measure_focus_shift();
   void move_out();
   void refocus_a();
   void measure_a();
@@ -266,6 +277,7 @@ class Align000Procedure : public Procedure {
   cv::Mat region_;                          // R: A's region in C1 (Otsu)
   Eigen::Vector2d out_from_{0, 0};          // manipulator X, Y before moving out
   double focus_b_ = 0.0;                    // f1 target with C1 on B's levers
+  Eigen::Vector2d focus_shift_px_per_mm_ = Eigen::Vector2d::Zero();  // C1's image shift per mm of f1
   std::unique_ptr<PiController> orientation_pi_, position_pi_;
   Eigen::Vector3d rotation_start_ = Eigen::Vector3d::Zero();
   Eigen::Vector2d translation_start_ = Eigen::Vector2d::Zero();

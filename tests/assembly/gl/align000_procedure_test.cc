@@ -154,8 +154,11 @@ TEST_F(Align000OnTheBench, AStalledStageStopsItSafelyWithTheReasonInTheLog) {
     p.step();  // measure B
     ASSERT_EQ(p.stage(), "measure B");
     bench_->faults().stall_axis("mx");
+    p.step();  // the focus drive's image shift (f1 moves, not mx)
+    ASSERT_EQ(p.stage(), "focus drive's image shift") << p.reason();
     p.step();  // move B out of view: mx does not get there
     ASSERT_EQ(p.state(), ProcedureState::kFailed);
+    EXPECT_EQ(p.stage(), "move B out of view");
     EXPECT_NE(p.reason().find("'mx' did not reach its target"), std::string::npos) << p.reason();
     EXPECT_NE(p.reason().find("stalled"), std::string::npos) << p.reason();
     EXPECT_TRUE(stopped_safely());
