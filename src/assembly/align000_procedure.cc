@@ -230,9 +230,11 @@ const Line2d& Align000Procedure::line(const Lines& lines, const std::string& nam
   return it->second.line;
 }
 
-Align000Procedure::Images Align000Procedure::grab_all() {
+Align000Procedure::Images Align000Procedure::grab_all() { return grab({cam1_, cam2_, cam3_}); }
+
+Align000Procedure::Images Align000Procedure::grab(const std::vector<std::string>& cameras) {
   Images images;
-  for (const std::string& cam : {cam1_, cam2_, cam3_}) {
+  for (const std::string& cam : cameras) {
     hw::Frame frame = bench_.camera(cam).grab();
     if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
     images.by_camera[cam] = frame.image;
@@ -430,11 +432,8 @@ void Align000Procedure::measure_focus_shift() {
     std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
     std::vector<Lines> frames;
     for (int k = 0; k < options_.focus_probe_frames; ++k) {
-      Images images;
-      hw::Frame frame = bench_.camera(cam1_).grab();
-      if (frame.image.empty()) throw Error("camera '" + cam1_ + "' delivered an empty frame");
-      images.by_camera[cam1_] = frame.image;
-      frames.push_back(measure(images, predicted, "B's C1 lines, focus drive " + std::to_string(offset) + " mm", shifts_));
+      frames.push_back(
+          measure(grab({cam1_}), predicted, "B's C1 lines, focus drive " + std::to_string(offset) + " mm", shifts_));
     }
     at.push_back(median_of_lines(frames));
   }
@@ -693,15 +692,20 @@ void Align000Procedure::feature_lines(const Lines& b) {
                 {"displacement_3s2_px", vec_json(lines_c3_.right_displacement_px)}});
 }
 
-bool Align000Procedure::position(const Lines& b, const Images&) {
-  enter_stage("position");
-  ++counts_.position;
+tracking::PositionError Align000Procedure::position_error_of(const Lines& b) const {
   const std::string i2 = cam2_.substr(1), i3 = cam3_.substr(1);
   const double du2 = tracking::position_error_u(line(b, "L_" + i2 + "b4"), line(b, "L_" + i2 + "b5"),
                                                 lines_c2_.left, lines_c2_.right, v_ref_c2_);
   const double du3 = tracking::position_error_u(line(b, "L_" + i3 + "b4"), line(b, "L_" + i3 + "b5"),
                                                 lines_c3_.left, lines_c3_.right, v_ref_c3_);
-  const tracking::PositionError pe = tracking::position_error(du2, du3, *calibration_.j3);
+  return tracking::position_error(du2, du3, *calibration_.j3);
+}
+
+bool Align000Procedure::position(const Lines& b, const Images&) {
+  enter_stage("position");
+  ++counts_.position;
+  const tracking::PositionError pe = position_error_of(b);
+  const double du2 = pe.image_error_px(0), du3 = pe.image_error_px(2);
   last_translation_ = pe.translation_mm.head<2>();
   log_estimate("position (eq 15, pinv(J3))",
                {{"dx_um", 1000.0 * pe.translation_mm.x()}, {"dy_um", 1000.0 * pe.translation_mm.y()}},
@@ -794,24 +798,13 @@ Eigen::Vector2d Align000Procedure::insertion_lateral_error() {
   std::erase_if(predicted, [](const PredictedLine& l) { return l.name.find("_tip") != std::string::npos; });
   std::vector<Lines> frames;
   for (int k = 0; k < options_.insertion_frames; ++k) {
-    Images images;
-    for (const std::string& cam : {cam2_, cam3_}) {
-      hw::Frame frame = bench_.camera(cam).grab();
-      if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
-      images.by_camera[cam] = frame.image;
-    }
-    frames.push_back(measure(images, predicted, "B's levers above A during the insertion", shifts_));
+    frames.push_back(measure(grab({cam2_, cam3_}), predicted, "B's levers above A during the insertion", shifts_));
   }
-  const Lines b = median_of_lines(frames);
-  const std::string i2 = cam2_.substr(1), i3 = cam3_.substr(1);
-  const double du2 = tracking::position_error_u(line(b, "L_" + i2 + "b4"), line(b, "L_" + i2 + "b5"),
-                                                lines_c2_.left, lines_c2_.right, v_ref_c2_);
-  const double du3 = tracking::position_error_u(line(b, "L_" + i3 + "b4"), line(b, "L_" + i3 + "b5"),
-                                                lines_c3_.left, lines_c3_.right, v_ref_c3_);
-  const tracking::PositionError pe = tracking::position_error(du2, du3, *calibration_.j3);
+  const tracking::PositionError pe = position_error_of(median_of_lines(frames));
   log_estimate("insertion: position (eq 15 on the levers above A)",
                {{"dx_um", 1000.0 * pe.translation_mm.x()}, {"dy_um", 1000.0 * pe.translation_mm.y()}},
-               {{"du_c2_px", du2}, {"du_c3_px", du3}, {"travel_mm", s.done_mm}, {"b_tip_in_a_mm", inside}});
+               {{"du_c2_px", pe.image_error_px(0)}, {"du_c3_px", pe.image_error_px(2)}, {"travel_mm", s.done_mm},
+                {"b_tip_in_a_mm", inside}});
   return pe.translation_mm.head<2>();
 }
 

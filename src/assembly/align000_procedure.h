@@ -212,6 +212,7 @@ class Align000Procedure : public Procedure {
 
   void check_calibration();
   Images grab_all();
+  Images grab(const std::vector<std::string>& cameras);  // one frame of each; throws for an empty one
   // Finds each camera's prediction shift (prediction_shift.h) from `part`'s lines at its first
   // look, on top of the shifts already in `shifts` (B's are the camera's; A's add its own small
   // deviation from the nominal scene to them).
@@ -241,6 +242,8 @@ class Align000Procedure : public Procedure {
   void feature_lines(const Lines& b);
   bool position(const Lines& b, const Images& images);
   void insert();
+  // Eq (15) in C2 and C3 from B's side lines against A's feature lines, then pinv(J3).
+  tracking::PositionError position_error_of(const Lines& b) const;
   void start_insertion();
   // B's lateral error (manipulator X, Y; mm) from the side cameras during the insertion.
   Eigen::Vector2d insertion_lateral_error();
