@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/units.h"
 #include "hw/simulated_bench.h"
+#include "tracking/bright_rod_axis.h"
 #include "tracking/line_extractor.h"
 #include "tracking/ray_caster.h"
 
@@ -222,6 +223,7 @@ void Peg002Options::check() const {
   }
   if (!(sigma_factor >= 0) || !(marker_sigma_px >= 0)) throw Error("peg002: sigma_factor and marker_sigma_px must be >= 0");
   if (!(insertion_depth_mm > 0)) throw Error("peg002: insertion_depth_mm must be > 0");
+  if (!(entrance_gap_mm >= 0 && entrance_gap_mm < 5)) throw Error("peg002: entrance_gap_mm must be in [0, 5)");
   if (!(move_time_factor >= 1) || !(move_time_margin_s >= 0)) throw Error("peg002: move time factor must be >= 1, margin >= 0");
   if (!(target_tolerance_steps >= 0.5)) throw Error("peg002: target_tolerance_steps must be >= 0.5");
   virtual_calibration.check();
@@ -373,6 +375,8 @@ std::optional<nlohmann::json> Peg002Procedure::truth_json() const {
   const Eigen::Vector3d d = datum_point(truth.model(options_.rod), "hole_centre") - datum_point(truth.model(options_.peg), "tip");
   return nlohmann::json{{"errors", {{"dx_um", 1000 * d.x()}, {"dy_um", 1000 * d.y()}, {"dz_um", 1000 * d.z()}}},
                         {"tip_in_hole_um", um_json(e.tip_in_hole_mm)},
+                        {"hole_world_mm", vec_json(datum_point(truth.model(options_.rod), "hole_centre"))},
+                        {"tip_world_mm", vec_json(datum_point(truth.model(options_.peg), "tip"))},
                         {"lateral_um", 1000 * e.lateral_mm()},
                         {"time_s", simulated_->world().clock().now_s()}};
 }
@@ -475,7 +479,10 @@ void Peg002Procedure::do_step() {
         if (align(0)) phase_ = Phase::kAlignZ;
         break;
       case Phase::kAlignZ:
-        if (align(2)) phase_ = Phase::kGoNoGo;
+        if (align(2)) phase_ = at_entrance_ || options_.entrance_gap_mm == 0 ? Phase::kGoNoGo : Phase::kToEntrance;
+        break;
+      case Phase::kToEntrance:
+        to_entrance();
         break;
       case Phase::kGoNoGo:
         go_no_go();
@@ -511,27 +518,25 @@ void Peg002Procedure::measure_grip(const std::string& camera, const cv::Mat& ima
   const Eigen::Vector2d tip_px = cam.project(tip_g);
   double sleeve_px = 0.0;
   Eigen::Vector2d n(0, 0);
+  cv::Mat smooth;
+  image.convertTo(smooth, CV_32F);
+  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), options_.edge_blur_px);
   for (double side : {-1.0, 1.0}) {
     Eigen::Vector3d a(0, -8.0, 0), b(0, -4.0, 0);
     a(w) = b(w) = side * r;
     const Eigen::Vector2d pa = cam.project(gripper.world_from_model * a), pb = cam.project(gripper.world_from_model * b);
     if (!pa.allFinite() || !pb.allFinite()) throw Error("missing features: the gripper is outside " + camera + "'s view");
-    tracking::LineSearch search;
-    const double m = options_.grip_search_px + 10;
-    search.roi = cv::Rect(cv::Point(static_cast<int>(std::min(pa.x(), pb.x()) - m), static_cast<int>(std::min(pa.y(), pb.y()) - m)),
-                          cv::Point(static_cast<int>(std::max(pa.x(), pb.x()) + m), static_cast<int>(std::max(pa.y(), pb.y()) + m))) &
-                 cv::Rect(0, 0, image.cols, image.rows);
-    search.expected_line = Line2d::through_points(pa, pb);
-    search.expected_angle_rad = search.expected_line->angle();
-    search.angle_tolerance_rad = deg_to_rad(options_.edge_angle_tolerance_deg);
-    search.max_offset_px = options_.grip_search_px;
-    search.max_lines = 1;
-    const tracking::LineExtraction found = tracking::extract_lines(image, search);
-    if (!found.ok()) throw Error("missing features: the gripper sleeve's edge in " + camera + ": " + found.failure);
+    // The sleeve's shaded underside meets the dark background in a step of about 13 grey levels
+    // (CCD-2): too faint for Canny's thresholds, plain for the steepest change along profiles.
+    std::string why;
+    const auto segment = fit_edge(smooth, pa, pb, options_.grip_search_px, options_.min_edge_step, why);
+    if (!segment) throw Error("missing features: the gripper sleeve's edge in " + camera + ": " + why);
+    const Line2d found = Line2d::through_points((*segment)[0], (*segment)[1]);
     // The measured edge's shift from the predicted one, along the predicted normal, at the tip.
-    n = search.expected_line->normal();
-    const Eigen::Vector2d q = search.expected_line->project(tip_px);
-    sleeve_px += -0.5 * found.lines[0].line.signed_distance(q) * (found.lines[0].line.normal().dot(n) >= 0 ? 1.0 : -1.0);
+    const Line2d expected = Line2d::through_points(pa, pb);
+    n = expected.normal();
+    const Eigen::Vector2d q = expected.project(tip_px);
+    sleeve_px += -0.5 * found.signed_distance(q) * (found.normal().dot(n) >= 0 ? 1.0 : -1.0);
   }
   // The peg's free stretch (from the jaws' end to its tip): contrast and centreline across n.
   const Eigen::Vector3d peg_tip = datum_point(peg, "tip");
@@ -766,6 +771,46 @@ void Peg002Procedure::measure(const std::string& what) {
   log_.log(record_kind::kMeasurement, {{"what", "registration (" + what + ")"}, {"e_av_px", r.e_av_px},
                                        {"registration_error_px_truth", registration_error_px_ ? nlohmann::json(*registration_error_px_) : nlohmann::json()}},
            truth_json());
+  // The tip. Eye-in-hand, it is rigid with CCD-3: at the hole's entrance, where the peg stands
+  // in front of the rod's grey face and its end no longer shows against the dark, the tip is the
+  // median of what the approach position's frames measured in CCD-3's frame.
+  nlohmann::json tip_json;
+  if (at_entrance_ && !tips_in_ccd3_.empty()) {
+    Eigen::Vector3d median;
+    for (int i = 0; i < 3; ++i) {
+      std::vector<double> v;
+      for (const auto& t : tips_in_ccd3_) v.push_back(t(i));
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      median(i) = v[v.size() / 2];
+    }
+    tip_ = cam.cam_from_world.inverse() * median;
+    tip_json = {{"source", "the approach position's measurements, in CCD-3's frame"}, {"measurements", tips_in_ccd3_.size()}};
+  } else {
+    tip_ = measure_tip(image, scene, cam, tip_json);
+    tips_in_ccd3_.push_back(cam.cam_from_world * tip_);
+  }
+  tip_mm_per_px_ = (cam.cam_from_world * tip_).z() / cam.pinhole().fx;
+
+  const Eigen::Vector3d e = hole_ - tip_;
+  nlohmann::json extra = {{"e_av_px", r.e_av_px}, {"iterations", r.iterations}, {"features", r.feature_count},
+                          {"inliers", r.inlier_count}, {"hole_world_mm", vec_json(hole_)}, {"tip_world_mm", vec_json(tip_)},
+                          {"tip", tip_json},
+                          {"hole_sigma_um", {1000 * std::sqrt(std::max(0.0, hole_covariance_(0, 0))),
+                                             1000 * std::sqrt(std::max(0.0, hole_covariance_(1, 1))),
+                                             1000 * std::sqrt(std::max(0.0, hole_covariance_(2, 2)))}}};
+  if (registration_error_px_) extra["registration_error_px_truth"] = *registration_error_px_;
+  if (simulated_) {
+    // The hole centre as registered, as the true camera shows it, and where the calibrated camera
+    // puts the true one.
+    const Eigen::Vector3d true_hole = datum_point(simulated_->world().true_scene().model(options_.rod), "hole_centre");
+    const Eigen::Vector2d reg = cam.project(hole_), seen = simulated_->world().true_camera(options_.ccd3).project(true_hole),
+                          believed = cam.project(true_hole);
+    extra["hole_px_truth"] = {{"registered", {reg.x(), reg.y()}}, {"seen", {seen.x(), seen.y()}}, {"in_calibrated_camera", {believed.x(), believed.y()}}};
+  }
+  log_estimate(what, {{"dx_um", 1000 * e.x()}, {"dy_um", 1000 * e.y()}, {"dz_um", 1000 * e.z()}}, extra);
+}
+
+Eigen::Vector3d Peg002Procedure::measure_tip(const cv::Mat& image, const Scene& scene, const Camera& cam, nlohmann::json& info) {
   // The tip. First from the marker (paper 002 §V.A): T1..T3 near where the calibrated camera puts
   // the gripper's datums, onto the plate by ray casting, T' and the gripper tip, plus the grip.
   // CCD-3's frame holds the plate's wings (T1, T3) only at the low end of the zoom (5 um/px) on
@@ -782,30 +827,18 @@ void Peg002Procedure::measure(const std::string& what) {
   } else {
     det.failure = "not used (use_marker off)";
   }
-  nlohmann::json tip_json;
   if (det.ok()) {
     tracking::RayCaster caster(scene);
     const tracking::MarkerPoints mp =
         tracking::recover_marker_points(caster, caster.model_index(options_.gripper), cam, det.t, options_.marker_points);
-    tip_ = mp.tip_world + grip;
-    tip_json = {{"source", "marker"}, {"t_prime_world_mm", vec_json(mp.t_prime_world)},
-                {"marker_px", {{det.t[0].x(), det.t[0].y()}, {det.t[1].x(), det.t[1].y()}, {det.t[2].x(), det.t[2].y()}}}};
-  } else {
-    log_.log(record_kind::kNote, {{"note", "marker not found: " + det.failure}});
-    tip_ = peg_tip_from_image(image, scene, cam, grip, tip_json);
-    tip_json["source"] = "peg tip (marker: " + det.failure + ")";
+    info = {{"source", "marker"}, {"t_prime_world_mm", vec_json(mp.t_prime_world)},
+            {"marker_px", {{det.t[0].x(), det.t[0].y()}, {det.t[1].x(), det.t[1].y()}, {det.t[2].x(), det.t[2].y()}}}};
+    return mp.tip_world + grip;
   }
-  tip_mm_per_px_ = (cam.cam_from_world * tip_).z() / cam.pinhole().fx;
-
-  const Eigen::Vector3d e = hole_ - tip_;
-  nlohmann::json extra = {{"e_av_px", r.e_av_px}, {"iterations", r.iterations}, {"features", r.feature_count},
-                          {"inliers", r.inlier_count}, {"hole_world_mm", vec_json(hole_)}, {"tip_world_mm", vec_json(tip_)},
-                          {"tip", tip_json},
-                          {"hole_sigma_um", {1000 * std::sqrt(std::max(0.0, hole_covariance_(0, 0))),
-                                             1000 * std::sqrt(std::max(0.0, hole_covariance_(1, 1))),
-                                             1000 * std::sqrt(std::max(0.0, hole_covariance_(2, 2)))}}};
-  if (registration_error_px_) extra["registration_error_px_truth"] = *registration_error_px_;
-  log_estimate(what, {{"dx_um", 1000 * e.x()}, {"dy_um", 1000 * e.y()}, {"dz_um", 1000 * e.z()}}, extra);
+  log_.log(record_kind::kNote, {{"note", "marker not found: " + det.failure}});
+  const Eigen::Vector3d tip = peg_tip_from_image(image, scene, cam, grip, info);
+  info["source"] = "peg tip (marker: " + det.failure + ")";
+  return tip;
 }
 
 Eigen::Vector3d Peg002Procedure::peg_tip_from_image(const cv::Mat& image, const Scene& scene, const Camera& cam,
@@ -820,33 +853,21 @@ Eigen::Vector3d Peg002Procedure::peg_tip_from_image(const cv::Mat& image, const 
   const Eigen::Vector3d rim = tip + Eigen::Vector3d(0, 0, r);
   const Eigen::Vector2d pe = cam.project(rim), pback = cam.project(tip + Eigen::Vector3d(0, -0.6, r));
   if (!pe.allFinite() || !pback.allFinite()) throw Error("missing features: the peg's tip is outside " + options_.ccd3 + "'s view");
-  const Line2d axis_pred = Line2d::through_points(pback, pe);
-  const Eigen::Vector2d along = (pe - pback).normalized();
   const double r_px = r * cam.pinhole().fx / (cam.cam_from_world * tip).z();
-  std::array<Line2d, 2> edges;
   const double m = options_.marker_search_px;
-  for (int k = 0; k < 2; ++k) {
-    const Eigen::Vector2d off = (k == 0 ? 1.0 : -1.0) * r_px * axis_pred.normal();
-    const Eigen::Vector2d a = pback + off, b = pe - 0.15 * (pe - pback) + off;
-    tracking::LineSearch search;
-    search.roi = cv::Rect(cv::Point(static_cast<int>(std::min(a.x(), b.x()) - m), static_cast<int>(std::min(a.y(), b.y()) - m)),
-                          cv::Point(static_cast<int>(std::max(a.x(), b.x()) + m), static_cast<int>(std::max(a.y(), b.y()) + m))) &
-                 cv::Rect(0, 0, image.cols, image.rows);
-    search.expected_line = Line2d::through_points(a, b);
-    search.expected_angle_rad = search.expected_line->angle();
-    search.angle_tolerance_rad = deg_to_rad(5.0);
-    search.max_offset_px = std::min(m, 0.9 * r_px + m / 2);
-    search.max_lines = 1;
-    tracking::LineExtractorOptions lo;
-    lo.min_length_px = 15;
-    lo.min_votes = 15;
-    const tracking::LineExtraction found = tracking::extract_lines(image, search, lo);
-    if (!found.ok()) throw Error("missing features: the peg's edge in " + options_.ccd3 + ": " + found.failure);
-    edges[k] = found.lines[0].line;
-    if (edges[k].normal().dot(axis_pred.normal()) < 0) edges[k] = edges[k].flipped();
-  }
-  const Line2d axis{0.5 * (edges[0].a + edges[1].a), 0.5 * (edges[0].b + edges[1].b), 0.5 * (edges[0].c + edges[1].c)};
-  const double width_px = std::abs(edges[0].signed_distance(edges[1].project(pe)));
+  // The axis from profiles across the peg's free stretch (the midpoints of its two silhouettes),
+  // short of the predicted end, which may lie beyond the real one.
+  tracking::RodAxisSearch search;
+  search.from = pback;
+  search.to = pe - 0.15 * (pe - pback);
+  search.search_px = m;
+  search.expected_width_px = 2 * r_px;
+  search.min_step = options_.min_peg_contrast / 3;
+  const tracking::RodAxis found = tracking::find_bright_rod_axis(image, search);
+  if (!found.ok()) throw Error("missing features: the peg's silhouettes in " + options_.ccd3 + ": " + found.failure);
+  const Line2d& axis = found.axis;
+  const Eigen::Vector2d along = axis.direction();  // towards the tip
+  const double width_px = found.width_px;
   // The end: the steepest fall of brightness along the axis, within the search from the prediction.
   cv::Mat smooth;
   cv::GaussianBlur(image, smooth, cv::Size(0, 0), 1.0);
@@ -870,7 +891,15 @@ Eigen::Vector3d Peg002Procedure::peg_tip_from_image(const cv::Mat& image, const 
   const Ray ray = cam.unproject(end_px);
   if (std::abs(ray.direction.y()) < 1e-6) throw Error("peg002: CCD-3 looks across the peg");
   const Eigen::Vector3d on_rim = ray.origin + ((rim.y() - ray.origin.y()) / ray.direction.y()) * ray.direction;
-  info = {{"end_px", {end_px.x(), end_px.y()}}, {"width_px", width_px}, {"predicted_px", {pe.x(), pe.y()}}, {"edge_step", best}};
+  info = {{"end_px", {end_px.x(), end_px.y()}}, {"width_px", width_px}, {"axis_rms_px", found.rms_px},
+          {"axis_stations", found.used}, {"predicted_px", {pe.x(), pe.y()}}, {"edge_step", best}};
+  if (simulated_) {
+    // Where the true camera shows the true rim point, and where the calibrated camera puts it:
+    // the image measurement's own error against the calibration's.
+    const Eigen::Vector3d true_rim = datum_point(simulated_->world().true_scene().model(options_.peg), "tip") + Eigen::Vector3d(0, 0, r);
+    const Eigen::Vector2d seen = simulated_->world().true_camera(options_.ccd3).project(true_rim), believed = cam.project(true_rim);
+    info["truth"] = {{"rim_px", {seen.x(), seen.y()}}, {"rim_px_in_calibrated_camera", {believed.x(), believed.y()}}};
+  }
   return on_rim - Eigen::Vector3d(0, 0, r);
 }
 
@@ -882,7 +911,7 @@ bool Peg002Procedure::align(int k) {
   ++count;
   const double e = (hole_ - tip_)(k);  // hole minus tip along world X or Z
   if (std::abs(e) < options_.align_tolerance_mm) return true;
-  if (count > options_.max_align_cycles) {
+  if (count - pass_start_[x ? 0 : 1] > options_.max_align_cycles) {
     throw Error(std::string(x ? "X" : "Z") + " alignment did not converge below " +
                 std::to_string(1000 * options_.align_tolerance_mm) + " um within " +
                 std::to_string(options_.max_align_cycles) + " cycles (last error " + std::to_string(1000 * e) + " um)");
@@ -898,6 +927,19 @@ bool Peg002Procedure::align(int k) {
     move_axes({{object_z_axis_, bench_.motion().status(object_z_axis_).target + step}}, "align Z: hole onto the tip");
   }
   return false;
+}
+
+void Peg002Procedure::to_entrance() {
+  enter_stage("to the hole's entrance");
+  const double along = hole_.y() - tip_.y() - options_.entrance_gap_mm;
+  if (along > 0) {
+    const std::string& axis = carrier_axes_[1];
+    move_axes({{axis, bench_.motion().status(axis).target + along / carrier_direction_[1].y()}},
+              "the tip to " + std::to_string(1000 * options_.entrance_gap_mm) + " um before the hole's entrance");
+  }
+  at_entrance_ = true;
+  pass_start_ = {counts_.align_x, counts_.align_z};
+  phase_ = Phase::kAlignX;
 }
 
 void Peg002Procedure::go_no_go() {

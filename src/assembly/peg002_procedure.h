@@ -132,6 +132,11 @@ struct Peg002Options {
   // Insertion: how deep the peg's tip goes into the hole (the hole is 1.5 mm deep; the jaws end
   // 0.8 mm behind the tip).
   double insertion_depth_mm = 0.5;
+  // Before inserting, the carrier takes the tip to this gap before the hole's entrance (along Y,
+  // as estimated), where X and Z are aligned once more: the carrier's Y axis is not exactly
+  // parallel to the hole (0.1 deg drifts 3.4 um over the 1.9 mm from the approach position, and
+  // contacts at the entrance came from that). 0: insert from the approach position.
+  double entrance_gap_mm = 0.2;
   // A move must end within (distance / speed) * time_factor + time_margin_s of bench time, with
   // the encoder within target_tolerance_steps steps of the target; otherwise the axis stalled.
   double move_time_factor = 1.5;
@@ -201,7 +206,7 @@ class Peg002Procedure : public Procedure {
   void on_transition(const std::string& what) override { log_.transition(what); }
 
  private:
-  enum class Phase { kGrip, kTransport, kIntrinsics, kVirtualCalibration, kAlignX, kAlignZ, kGoNoGo, kInsert, kDone };
+  enum class Phase { kGrip, kTransport, kIntrinsics, kVirtualCalibration, kAlignX, kAlignZ, kToEntrance, kGoNoGo, kInsert, kDone };
 
   // Stages.
   void grip();
@@ -209,12 +214,16 @@ class Peg002Procedure : public Procedure {
   void intrinsics();
   void calibrate_virtual();
   bool align(int axis_index);  // 0: X, 2: Z; true when aligned
+  void to_entrance();
   void go_no_go();
   void insert();
 
   // Measurement of one CCD-3 frame: registration of the rod, the marker, hole and tip.
   void measure(const std::string& what);
   cv::Mat grab(const std::string& camera);
+  // The tip (world) in a CCD-3 frame: from the marker where it is used and found, else from the
+  // peg's silhouette; `info` gets what was measured.
+  Eigen::Vector3d measure_tip(const cv::Mat& image, const Scene& scene, const Camera& cam, nlohmann::json& info);
   // The peg's tip (world) from its silhouette in a CCD-3 image; `info` gets what was measured.
   Eigen::Vector3d peg_tip_from_image(const cv::Mat& image, const Scene& scene, const Camera& cam,
                                      const Eigen::Vector3d& grip, nlohmann::json& info) const;
@@ -265,6 +274,9 @@ class Peg002Procedure : public Procedure {
   std::optional<double> registration_error_px_;
   std::optional<Peg002TruthError> final_truth_;
   Peg002Counts counts_;
+  bool at_entrance_ = false;
+  std::vector<Eigen::Vector3d> tips_in_ccd3_;  // the tip measured at the approach position, CCD-3's frame
+  std::array<int, 2> pass_start_{0, 0};  // align X, align Z cycles before this pass (budget per pass)
   std::vector<nlohmann::json> history_;
 };
 

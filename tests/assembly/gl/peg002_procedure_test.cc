@@ -95,7 +95,8 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
   }
   const SessionLog log = read_session(folder_);
   const std::string stages = text_of(log, record_kind::kStage);
-  for (const char* s : {"grip", "transport", "intrinsics", "virtual calibration", "align X", "align Z", "go/no-go", "insert"}) {
+  for (const char* s : {"grip", "transport", "intrinsics", "virtual calibration", "align X", "align Z", "to the hole's entrance", "go/no-go",
+                        "insert"}) {
     EXPECT_NE(stages.find(s), std::string::npos) << s;
   }
   EXPECT_EQ(log.of_kind(record_kind::kResult, "peg002").size(), 1u);
@@ -122,11 +123,12 @@ TEST_F(Peg002OnTheBench, PausesAndStepsAndAStalledAxisStopsItWithTheReason) {
     for (int k = 0; k < 30 && p.stage() != "align Z" && !is_finished(p.state()); ++k) p.step();
     std::cout << "[ peg002 ] align Z reached after " << p.steps() << " steps\n";
     ASSERT_EQ(p.stage(), "align Z") << p.reason();
-    // The carrier's Y axis jams: the insertion does not get there (and the peg never enters).
+    // The carrier's Y axis jams: the tip does not get to the hole's entrance (the first move
+    // along Y after the alignment), and the peg never enters.
     trial.bench().faults().stall_axis("cy");
     for (int k = 0; k < 25 && !is_finished(p.state()); ++k) p.step();
     ASSERT_EQ(p.state(), ProcedureState::kFailed);
-    EXPECT_EQ(p.stage(), "insert along Y");
+    EXPECT_EQ(p.stage(), "to the hole's entrance");
     EXPECT_NE(p.reason().find("'cy' did not reach its target"), std::string::npos) << p.reason();
     EXPECT_TRUE(stopped_safely(trial.bench()));
   }
