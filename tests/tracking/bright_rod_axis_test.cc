@@ -53,27 +53,25 @@ BlurredRod find_blurred_rod(double noise_sigma) {
   return rod;
 }
 
-TEST(BrightRodAxis, FindsTheAxisOfABlurredRodWithoutBias) {
-  const BlurredRod rod = find_blurred_rod(0.0);
+// The axis within end_px of the truth at both ends and angle_deg of its direction, every station
+// used, the width within width_px.
+void expect_found(double noise_sigma, double end_px, double angle_deg_max, double width_px) {
+  const BlurredRod rod = find_blurred_rod(noise_sigma);
   ASSERT_TRUE(rod.found.ok()) << rod.found.failure;
-  EXPECT_LT(rod.back_error_px(), 0.01);
-  EXPECT_LT(rod.tip_error_px(), 0.01);
-  EXPECT_LT(angle_deg(rod.found.axis.direction(), rod.tip - rod.back), 0.005);
-  EXPECT_NEAR(rod.found.width_px, 27.0, 0.05);
+  EXPECT_LT(rod.back_error_px(), end_px);
+  EXPECT_LT(rod.tip_error_px(), end_px);
+  EXPECT_LT(angle_deg(rod.found.axis.direction(), rod.tip - rod.back), angle_deg_max);
+  EXPECT_NEAR(rod.found.width_px, 27.0, width_px);
   EXPECT_EQ(rod.found.used, rod.found.stations);
 }
+
+TEST(BrightRodAxis, FindsTheAxisOfABlurredRodWithoutBias) { expect_found(0.0, 0.01, 0.005, 0.05); }
 
 TEST(BrightRodAxis, FindsTheAxisOfANoisyBlurredRodToAFifthOfAPixel) {
   // 2 grey levels of noise on an 85-level step: over 8 noise seeds the stations scattered by
   // 0.15-0.21 px and the axis turned by 0.02-0.09 deg (0.05 deg rms), its ends 0.19 px at most.
-  const BlurredRod rod = find_blurred_rod(2.0);
-  ASSERT_TRUE(rod.found.ok()) << rod.found.failure;
-  EXPECT_LT(rod.back_error_px(), 0.25);
-  EXPECT_LT(rod.tip_error_px(), 0.25);
-  EXPECT_LT(angle_deg(rod.found.axis.direction(), rod.tip - rod.back), 0.12);
-  EXPECT_NEAR(rod.found.width_px, 27.0, 0.3);
-  EXPECT_EQ(rod.found.used, rod.found.stations);
-  EXPECT_LT(rod.found.rms_px, 0.25);
+  expect_found(2.0, 0.25, 0.12, 0.3);
+  EXPECT_LT(find_blurred_rod(2.0).found.rms_px, 0.25);
 }
 
 TEST(BrightRodAxis, StationsOnAWiderPartBehindTheRodDropOut) {
