@@ -16,6 +16,8 @@
 //       place in the jaws measured in phase 1,
 //     align X (the carrier's X axis) then Z (the assembly stage's Z axis), each closed-loop:
 //       move, grab, register, measure again until the error is below the tolerance;
+//     to the hole's entrance (entrance_gap_mm before it, along Y), then align X and Z again
+//       there, with the tip held where the approach frames put it in CCD-3's frame;
 //     go/no-go: the predicted lateral error (the remaining estimated error plus k sigma of the
 //       registration and the tip) against the radial clearance (paper: 20 um on the diameter);
 //     insert along Y (the carrier's Y axis).
