@@ -209,18 +209,14 @@ struct Renderer::Impl {
     glUseProgram(prog.id());
     const Eigen::Matrix4f clip = to_float(clip_from_cam(camera));
     glUniformMatrix4fv(prog.uniform("u_clip_from_cam"), 1, GL_FALSE, clip.data());
-    for (const auto& sm : scene.models) {
-      if (!sm.visible) continue;
-      if (!sm.model) throw Error("renderer: scene model '" + sm.name + "' has no model");
-      const GpuModel& gpu = gpu_model(sm.model);
-      const Eigen::Isometry3d cam_from_model = camera.cam_from_world * sm.world_from_model;
+    for_each_visible_model(scene, camera, [&](const SceneModel&, const GpuModel& gpu, const Eigen::Isometry3d& cam_from_model) {
       const Eigen::Matrix4f m = to_float(cam_from_model.matrix());
       glUniformMatrix4fv(prog.uniform("u_cam_from_model"), 1, GL_FALSE, m.data());
       for (const GpuPart& part : gpu.parts) {
         glBindVertexArray(part.vao);
         glDrawElements(GL_TRIANGLES, part.index_count, GL_UNSIGNED_INT, nullptr);
       }
-    }
+    });
     glDisable(GL_MULTISAMPLE);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, coverage_ms_fbo);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, coverage_fbo);
@@ -296,6 +292,17 @@ struct Renderer::Impl {
     return models.emplace(model.get(), std::move(gpu)).first->second;
   }
 
+  // Each visible scene model with its GPU buffers and its camera-from-model transform (composed
+  // in double, then cast by the caller: model-local vertices keep their precision).
+  template <class Draw>
+  void for_each_visible_model(const Scene& scene, const Camera& camera, Draw&& draw) {
+    for (const auto& sm : scene.models) {
+      if (!sm.visible) continue;
+      if (!sm.model) throw Error("renderer: scene model '" + sm.name + "' has no model");
+      draw(sm, gpu_model(sm.model), camera.cam_from_world * sm.world_from_model);
+    }
+  }
+
   void draw_geometry(const Scene& scene, const Camera& camera, const RenderRequest& request) {
     glBindFramebuffer(GL_FRAMEBUFFER, geometry_fbo);
     // Only the attachments the request needs are written: on a software rasteriser every
@@ -354,12 +361,7 @@ struct Renderer::Impl {
     glUniform1i(prog.uniform("u_telecentric"), camera.is_pinhole() ? 0 : 1);
 
     GLuint next_id = 1;
-    for (const auto& sm : scene.models) {
-      if (!sm.visible) continue;
-      if (!sm.model) throw Error("renderer: scene model '" + sm.name + "' has no model");
-      const GpuModel& gpu = gpu_model(sm.model);
-      // Composed in double, then cast: model-local vertices keep their precision.
-      const Eigen::Isometry3d cam_from_model = camera.cam_from_world * sm.world_from_model;
+    for_each_visible_model(scene, camera, [&](const SceneModel& sm, const GpuModel& gpu, const Eigen::Isometry3d& cam_from_model) {
       const Eigen::Matrix4f m = to_float(cam_from_model.matrix());
       const Eigen::Matrix3f n = cam_from_model.linear().cast<float>();
       glUniformMatrix4fv(prog.uniform("u_cam_from_model"), 1, GL_FALSE, m.data());
@@ -372,7 +374,7 @@ struct Renderer::Impl {
         glBindVertexArray(gpu.parts[i].vao);
         glDrawElements(GL_TRIANGLES, gpu.parts[i].index_count, GL_UNSIGNED_INT, nullptr);
       }
-    }
+    });
     gl_check("drawing the scene");
   }
 

@@ -30,6 +30,19 @@ Camera looking_down_z(int width, int height, double distance_mm) {
   return cam;
 }
 
+// A telecentric camera at 1 um per px, centred on the world's Z axis, 10 mm above the origin.
+Camera telecentric_looking_down_z(int width, int height) {
+  Camera cam;
+  cam.name = "C";
+  cam.width = width;
+  cam.height = height;
+  cam.intrinsics = TelecentricIntrinsics{1000, 1000, (width - 1) / 2.0, (height - 1) / 2.0};
+  cam.cam_from_world = make_isometry(Eigen::Matrix3d::Identity(), {0, 0, 10});
+  cam.near_mm = 0;
+  cam.far_mm = 20;
+  return cam;
+}
+
 RenderRequest everything() {
   RenderRequest r;
   r.color = r.depth = r.part_ids = r.mask = r.edges = true;
@@ -136,14 +149,7 @@ TEST(Renderer, BackgroundAndShadingColours) {
 TEST(Renderer, TelecentricFullMicroscopeFrame) {
   Scene scene;
   scene.models.push_back({"box", box_model({2, 1, 1}), Eigen::Isometry3d::Identity()});
-  Camera cam;
-  cam.name = "C1";
-  cam.width = 2448;
-  cam.height = 2050;
-  cam.intrinsics = TelecentricIntrinsics{1000, 1000, 1223.5, 1024.5};  // 1 um per px
-  cam.cam_from_world = make_isometry(Eigen::Matrix3d::Identity(), {0, 0, 10});
-  cam.near_mm = 0;
-  cam.far_mm = 20;
+  const Camera cam = telecentric_looking_down_z(2448, 2050);
   RenderRequest req;
   req.color = false;
   req.mask = true;
@@ -162,14 +168,7 @@ TEST(Renderer, CoverageKeepsASilhouetteSubPixelPosition) {
   const double tilt = deg_to_rad(0.1);
   scene.models.push_back({"box", box_model({1, 3, 1}),
                           make_isometry(Eigen::Matrix3d(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitZ())), {0.3003, 0, 0})});
-  Camera cam;
-  cam.name = "C";
-  cam.width = 800;
-  cam.height = 1400;
-  cam.intrinsics = TelecentricIntrinsics{1000, 1000, 399.5, 699.5};  // 1 um per px
-  cam.cam_from_world = make_isometry(Eigen::Matrix3d::Identity(), {0, 0, 10});
-  cam.near_mm = 0;
-  cam.far_mm = 20;
+  const Camera cam = telecentric_looking_down_z(800, 1400);
   RenderRequest req;
   req.color = false;
   req.mask = true;
