@@ -210,9 +210,6 @@ void Peg002Options::check() const {
     if (!std::isfinite(v)) throw Error("peg002: approach_mm." + axis + " is not finite");
   }
   if (!(edge_max_offset_px > 0)) throw Error("peg002: edge_max_offset_px must be > 0");
-  if (!(edge_angle_tolerance_deg > 0 && edge_angle_tolerance_deg < 45)) {
-    throw Error("peg002: edge_angle_tolerance_deg must be in (0, 45)");
-  }
   if (!(min_edge_length_px > 0)) throw Error("peg002: min_edge_length_px must be > 0");
   if (!(max_calibration_residual_px > 0)) throw Error("peg002: max_calibration_residual_px must be > 0");
   if (!(max_registration_error_px > 0)) throw Error("peg002: max_registration_error_px must be > 0");

@@ -85,10 +85,8 @@ struct Peg002Options {
   // initial position, where the bench's scene has the approach pose).
   std::map<std::string, double> approach_mm;
   // Virtual calibration: how far (px) from its prediction an edge is searched (the nominal pose
-  // of CCD-3 is off by up to 0.2 deg: 70 px at 3 um/px), the angle window of the sleeve's edges
-  // in phase 1, and the shortest usable edge.
+  // of CCD-3 is off by up to 0.2 deg: 70 px at 3 um/px) and the shortest usable edge.
   double edge_max_offset_px = 80.0;
-  double edge_angle_tolerance_deg = 3.0;
   double min_edge_length_px = 120.0;
   // rms of eq (9)'s h over the pairs: the block's edges are soft (out of focus), and pieces of them
   // (the rod and the gripper hide parts) leave a few px; the registration then works relative to
