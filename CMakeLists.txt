@@ -42,6 +42,7 @@ add_subdirectory(src/hw)
 add_subdirectory(src/calib)
 add_subdirectory(src/tracking)
 add_subdirectory(src/assembly)
+add_subdirectory(src/ui)
 add_subdirectory(tools/make_models)
 add_subdirectory(src/app)
 

@@ -9,6 +9,8 @@ packages=(
   # libraries
   libeigen3-dev libopencv-dev nlohmann-json3-dev libcli11-dev
   libtinygltf-dev libstb-dev libassimp-dev
+  # the operator window: Dear ImGui 1.86 (its GLFW and OpenGL 3 backends are in libimgui.a)
+  libimgui-dev
   # ray casting (Embree 3)
   libembree-dev
   # GenICam cameras (Aravis; its pkg-config file needs libusb's) and its tools (the fake GigE camera)

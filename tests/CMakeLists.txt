@@ -41,6 +41,11 @@ target_link_libraries(loupe_tools_tests PRIVATE loupe_model_builders)
 add_dependencies(loupe_tools_tests loupe_make_models)
 target_compile_definitions(loupe_tools_tests PRIVATE
   LOUPE_MAKE_MODELS_EXE="$<TARGET_FILE:loupe_make_models>")
+# The operator window under Xvfb; its screenshots are kept as test artefacts.
+loupe_add_test_dir(ui gl loupe_ui)
+if(TARGET loupe_ui_tests)
+  target_compile_definitions(loupe_ui_tests PRIVATE LOUPE_TEST_ARTIFACT_DIR="${CMAKE_BINARY_DIR}/test_artifacts")
+endif()
 loupe_add_test_dir(app gl loupe_render)
 if(TARGET loupe_app_tests)
   add_dependencies(loupe_app_tests loupe)

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   loupe::app::add_run_command(app);
   loupe::app::add_trials_command(app);
   loupe::app::add_register_command(app);
+  loupe::app::add_gui_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -214,14 +214,7 @@ std::optional<AlignmentError> Align000Procedure::truth_now() const {
 }
 
 void Align000Procedure::log_estimate(const std::string& what, const nlohmann::json& errors, nlohmann::json extra) {
-  nlohmann::json payload = extra.is_object() ? extra : nlohmann::json::object();
-  payload["what"] = what;
-  payload["errors"] = errors;
-  const auto truth = truth_json();
-  log_.log(record_kind::kEstimate, payload, truth);
-  nlohmann::json h = {{"stage", stage()}, {"step", steps()}, {"what", what}, {"errors", errors}};
-  if (truth) h["truth"] = *truth;
-  history_.push_back(h);
+  record_estimate(log_, what, errors, extra, truth_json());
 }
 
 const Line2d& Align000Procedure::line(const Lines& lines, const std::string& name) const {
@@ -237,6 +230,7 @@ Align000Procedure::Images Align000Procedure::grab(const std::vector<std::string>
   for (const std::string& cam : cameras) {
     hw::Frame frame = bench_.camera(cam).grab();
     if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
+    observe_frame(cam, frame.image);
     images.by_camera[cam] = frame.image;
   }
   return images;
@@ -293,7 +287,7 @@ void Align000Procedure::locate(const Images& images, const std::vector<Predicted
 }
 
 void Align000Procedure::move_axes(const std::vector<std::pair<std::string, double>>& targets, const std::string& why) {
-  confirmed_move(bench_, log_, targets, why,
+  confirmed_move(bench_, log_, approved_targets(targets, why), why,
                  {options_.move_time_factor, options_.move_time_margin_s, options_.target_tolerance_steps}, max_speed_,
                  resolution_);
 }

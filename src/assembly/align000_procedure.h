@@ -174,6 +174,12 @@ class Align000Procedure : public Procedure {
                     Session* session = nullptr, Align000Options options = {});
 
   std::string name() const override { return "align000"; }
+  // Fig. 10's stages as this procedure enters them.
+  std::vector<std::string> checklist() const override {
+    return {"check calibration", "measure B", "focus drive's image shift", "move B out of view", "refocus C1 on A",
+            "measure A", "move B back, refocus C1 on B", "coarse orientation", "fine orientation",
+            "A's feature lines", "position", "insert"};
+  }
 
   const Align000Counts& counts() const { return counts_; }
   // The true alignment error (simulated bench only) at the end of position alignment, i.e.
@@ -185,8 +191,6 @@ class Align000Procedure : public Procedure {
   const Eigen::Vector3d& last_orientation_error_rad() const { return last_rotation_; }
   const Eigen::Vector2d& last_position_error_mm() const { return last_translation_; }
   const std::vector<Align000Snapshot>& snapshots() const { return snapshots_; }
-  // Per-cycle history for reports: {"stage", "step", "errors": {...}, "truth": {...}}.
-  const std::vector<nlohmann::json>& history() const { return history_; }
   // What the estimates were made from, for diagnostics against the truth: A's lines (measured
   // once, B out of view), B's shift per camera, and the feature lines L_is1, L_is2 of C2 and C3
   // with the rows eq (15) compares at.
@@ -300,7 +304,6 @@ class Align000Procedure : public Procedure {
   std::optional<AlignmentError> final_truth_;
   Align000Counts counts_;
   std::vector<Align000Snapshot> snapshots_;
-  std::vector<nlohmann::json> history_;
   bool snap_after_orientation_ = false;
 };
 

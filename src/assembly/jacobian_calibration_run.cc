@@ -124,6 +124,7 @@ JacobianCalibrationRun::Measurement JacobianCalibrationRun::measure() {
   for (const std::string& cam : cameras) {
     const hw::Frame frame = bench_.camera(cam).grab();
     if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
+    observe_frame(cam, frame.image);
     ++result_.frames;
     const std::vector<PredictedLine> of_cam = lines_of_camera(predicted, cam);
     if (!result_.shifts.count(cam)) {

@@ -407,32 +407,27 @@ std::optional<double> Peg002Procedure::registration_truth_px() const {
 }
 
 void Peg002Procedure::log_estimate(const std::string& what, const nlohmann::json& errors, nlohmann::json extra) {
-  nlohmann::json payload = extra.is_object() ? extra : nlohmann::json::object();
-  payload["what"] = what;
-  payload["errors"] = errors;
-  const auto truth = truth_json();
-  log_.log(record_kind::kEstimate, payload, truth);
-  nlohmann::json h = {{"stage", stage()}, {"step", steps()}, {"what", what}, {"errors", errors}};
-  if (truth) h["truth"] = *truth;
-  history_.push_back(h);
+  record_estimate(log_, what, errors, extra, truth_json());
 }
 
 cv::Mat Peg002Procedure::grab(const std::string& camera) {
   hw::Frame frame = bench_.camera(camera).grab();  // a lost frame throws, failing the procedure
   if (frame.image.empty()) throw Error("camera '" + camera + "' delivered an empty frame");
   cv::Mat grey = tracking::to_grey8(frame.image, "peg002: camera '" + camera + "'");
+  observe_frame(camera, grey);
   if (options_.save_frames) log_.save_frame(camera, grey, truth_json());
   return grey;
 }
 
 void Peg002Procedure::move_axes(const std::vector<std::pair<std::string, double>>& targets, const std::string& why) {
   hw::MotionLayer& motion = bench_.motion();
+  const AxisTargets approved = approved_targets(targets, why);
   // Long moves go in pieces within each axis's largest step; axes already there are left alone.
   bool more = true;
   while (more) {
     more = false;
     std::vector<std::pair<std::string, double>> piece;
-    for (const auto& [axis, target] : targets) {
+    for (const auto& [axis, target] : approved) {
       const hw::AxisStatus before = motion.status(axis);
       const double max_step = motion.limits(axis).max_step;
       double to = target;

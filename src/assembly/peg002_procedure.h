@@ -180,6 +180,12 @@ class Peg002Procedure : public Procedure {
                   Session* session = nullptr, Peg002Options options = {});
 
   std::string name() const override { return "peg002"; }
+  // Section II.B's stages as this procedure enters them.
+  std::vector<std::string> checklist() const override {
+    return {"grip (eye-to-hand CCD-1, CCD-2)", "transport to the approach position", "intrinsics (Zhang)",
+            "virtual calibration (step-wise, eqs 9-12)", "align X", "align Z", "to the hole's entrance", "go/no-go",
+            "insert along Y"};
+  }
 
   const Peg002Counts& counts() const { return counts_; }
   // The truth at the moment of insertion (after the go), or when the procedure stopped in phase 3.
@@ -197,8 +203,6 @@ class Peg002Procedure : public Procedure {
   const std::optional<calib::VirtualCalibrationResult>& virtual_calibration() const { return virtual_; }
   const std::optional<calib::IntrinsicsCalibration>& intrinsics_calibration() const { return zhang_; }
   double last_e_av_px() const { return last_e_av_px_; }
-  // Per-cycle history for reports: {"stage", "step", "what", "errors": {...}, "truth": {...}}.
-  const std::vector<nlohmann::json>& history() const { return history_; }
 
  protected:
   void do_step() override;
@@ -277,7 +281,6 @@ class Peg002Procedure : public Procedure {
   bool at_entrance_ = false;
   std::vector<Eigen::Vector3d> tips_in_ccd3_;  // the tip measured at the approach position, CCD-3's frame
   std::array<int, 2> pass_start_{0, 0};  // align X, align Z cycles before this pass (budget per pass)
-  std::vector<nlohmann::json> history_;
 };
 
 }  // namespace loupe::assembly

@@ -1,5 +1,7 @@
 #include "core/log.h"
 
+#include "core/log_observer.h"
+
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
@@ -23,7 +25,19 @@ std::atomic<LogLevel>& current_level() {
   return level;
 }
 
-const char* level_name(LogLevel level) {
+std::mutex& log_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+LogObserver& observer() {
+  static LogObserver o;
+  return o;
+}
+
+}  // namespace
+
+const char* to_string(LogLevel level) {
   switch (level) {
     case LogLevel::kDebug: return "debug";
     case LogLevel::kInfo: return "info";
@@ -33,15 +47,18 @@ const char* level_name(LogLevel level) {
   return "?";
 }
 
-}  // namespace
+void set_log_observer(LogObserver o) {
+  std::lock_guard<std::mutex> lock(log_mutex());
+  observer() = std::move(o);
+}
 
 void set_log_level(LogLevel level) { current_level() = level; }
 LogLevel log_level() { return current_level(); }
 
 void log_message(LogLevel level, const std::string& message) {
-  static std::mutex mutex;
-  std::lock_guard<std::mutex> lock(mutex);
-  std::cerr << "[loupe " << level_name(level) << "] " << message << '\n';
+  std::lock_guard<std::mutex> lock(log_mutex());
+  std::cerr << "[loupe " << to_string(level) << "] " << message << '\n';
+  if (observer()) observer()(level, message);
 }
 
 }  // namespace loupe

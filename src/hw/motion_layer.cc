@@ -28,6 +28,7 @@ void AxisLimits::check(const std::string& axis_name) const {
 }
 
 void MotionLayer::add_axis(std::shared_ptr<Axis> axis, const AxisLimits& limits) {
+  const auto lock = hold();
   if (!axis) throw Error("motion layer: null axis");
   const std::string name = axis->name();
   if (axes_.count(name) != 0) throw Error("motion layer: duplicate axis '" + name + "'");
@@ -36,10 +37,17 @@ void MotionLayer::add_axis(std::shared_ptr<Axis> axis, const AxisLimits& limits)
   order_.push_back(name);
 }
 
+// Axes and their limits are fixed once added (before any other thread sees the layer); the lock
+// guards the devices and the latched fault.
 bool MotionLayer::has_axis(const std::string& name) const { return axes_.count(name) != 0; }
 std::vector<std::string> MotionLayer::axis_names() const { return order_; }
 const AxisLimits& MotionLayer::limits(const std::string& name) const { return entry(name).limits; }
 AxisKind MotionLayer::kind(const std::string& name) const { return entry(name).axis->kind(); }
+
+std::optional<std::string> MotionLayer::fault() const {
+  const auto lock = hold();
+  return fault_;
+}
 
 MotionLayer::Entry& MotionLayer::entry(const std::string& name) {
   auto it = axes_.find(name);
@@ -60,6 +68,7 @@ void MotionLayer::refuse_if_faulted(const std::string& what) const {
 }
 
 void MotionLayer::move_to(const std::string& name, double position) {
+  const auto lock = hold();
   Entry& e = entry(name);
   const std::string what = "axis '" + name + "': move to " + fmt(position) + " " + unit(e.axis->kind());
   refuse_if_faulted(what);
@@ -79,11 +88,13 @@ void MotionLayer::move_to(const std::string& name, double position) {
 }
 
 void MotionLayer::move_by(const std::string& name, double delta) {
+  const auto lock = hold();
   const Entry& e = entry(name);
   move_to(name, e.axis->status().target + delta);
 }
 
 void MotionLayer::set_speed(const std::string& name, double speed) {
+  const auto lock = hold();
   Entry& e = entry(name);
   const std::string what = "axis '" + name + "': speed " + fmt(speed) + " " + unit(e.axis->kind()) + "/s";
   refuse_if_faulted(what);
@@ -93,15 +104,20 @@ void MotionLayer::set_speed(const std::string& name, double speed) {
   e.axis->set_speed(speed);
 }
 
-void MotionLayer::stop(const std::string& name) { entry(name).axis->stop(); }
+void MotionLayer::stop(const std::string& name) {
+  const auto lock = hold();
+  entry(name).axis->stop();
+}
 
 void MotionLayer::emergency_stop(const std::string& reason) {
+  const auto lock = hold();
   for (const auto& name : order_) axes_[name].axis->emergency_stop();
   if (!fault_) fault_ = "emergency stop: " + reason;
   LOUPE_LOG(kWarn, "motion layer: " << *fault_);
 }
 
 void MotionLayer::report_fault(const std::string& reason) {
+  const auto lock = hold();
   // A fault stops everything where it is, as the emergency stop does.
   for (const auto& name : order_) axes_[name].axis->emergency_stop();
   if (!fault_) fault_ = reason;
@@ -109,6 +125,7 @@ void MotionLayer::report_fault(const std::string& reason) {
 }
 
 void MotionLayer::poll() {
+  const auto lock = hold();
   for (const auto& name : order_) {
     const AxisStatus s = axes_[name].axis->status();
     if (s.fault) report_fault("axis '" + name + "': " + (s.fault_reason.empty() ? "fault" : s.fault_reason));
@@ -117,6 +134,7 @@ void MotionLayer::poll() {
 }
 
 void MotionLayer::reset() {
+  const auto lock = hold();
   for (const auto& name : order_) {
     const AxisStatus s = axes_[name].axis->status();
     if (s.fault) throw MotionRefused("reset refused: axis '" + name + "' still reports a fault");
@@ -124,9 +142,13 @@ void MotionLayer::reset() {
   fault_.reset();
 }
 
-AxisStatus MotionLayer::status(const std::string& name) const { return entry(name).axis->status(); }
+AxisStatus MotionLayer::status(const std::string& name) const {
+  const auto lock = hold();
+  return entry(name).axis->status();
+}
 
 bool MotionLayer::any_moving() const {
+  const auto lock = hold();
   for (const auto& [name, e] : axes_) {
     if (e.axis->status().moving) return true;
   }

@@ -3,8 +3,14 @@
 // per command, speed limits and an emergency stop. A refused command throws MotionRefused saying
 // why. A fault (emergency stop, an axis reporting a fault or a hit limit switch, a contact
 // reported by the bench) latches: every later command is refused until reset().
+//
+// Thread safety: every method may be called from any thread (the workstation's UI thread sends
+// the emergency stop while a worker steps a procedure); each holds the layer's lock for the
+// duration of its own device calls only. Whoever steps the axes directly (the simulated world
+// advancing its clock) holds the lock too, through hold().
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,6 +36,17 @@ struct AxisLimits {
 
 class MotionLayer {
  public:
+  MotionLayer() = default;
+  // Movable while it is being set up (no other thread uses it yet); the lock is not moved.
+  MotionLayer(MotionLayer&& other) noexcept
+      : axes_(std::move(other.axes_)), order_(std::move(other.order_)), fault_(std::move(other.fault_)) {}
+  MotionLayer& operator=(MotionLayer&& other) noexcept {
+    axes_ = std::move(other.axes_);
+    order_ = std::move(other.order_);
+    fault_ = std::move(other.fault_);
+    return *this;
+  }
+
   // Throws loupe::Error for a duplicate name or bad limits.
   void add_axis(std::shared_ptr<Axis> axis, const AxisLimits& limits);
 
@@ -51,12 +68,16 @@ class MotionLayer {
   void report_fault(const std::string& reason);
   // Looks at every axis's status and latches a fault if one reports a fault or a limit switch.
   void poll();
-  std::optional<std::string> fault() const { return fault_; }
+  std::optional<std::string> fault() const;
   // Clears a latched fault (the operator's decision); throws if an axis still reports one.
   void reset();
 
   AxisStatus status(const std::string& axis) const;
   bool any_moving() const;
+
+  // The layer's lock, for code that touches the axes behind the layer's back (the simulated
+  // world steps its stepper drives with it held). Recursive: the holder may call the layer.
+  std::unique_lock<std::recursive_mutex> hold() const { return std::unique_lock(mutex_); }
 
  private:
   struct Entry {
@@ -70,6 +91,7 @@ class MotionLayer {
   std::map<std::string, Entry> axes_;
   std::vector<std::string> order_;
   std::optional<std::string> fault_;
+  mutable std::recursive_mutex mutex_;
 };
 
 // Parses "150um", "-0.2 mm", "0.5deg", "0.01rad" into mm or rad; throws loupe::Error otherwise.

@@ -120,6 +120,8 @@ void SimulatedWorld::advance(double dt_s) {
   while (dt_s > 0) {
     const double h = std::min(dt_s, kStep);
     dt_s -= h;
+    // Held for the step: an emergency stop from another thread lands between steps.
+    const auto lock = motion_.hold();
     clock_.advance(h);
     bool moving = false;
     for (auto& stage : stages_) {
@@ -148,6 +150,7 @@ double SimulatedWorld::settle(double max_s, double step_s) {
 }
 
 Eigen::Isometry3d SimulatedWorld::stage_motion(const std::string& name, bool is_camera) const {
+  const auto lock = motion_.hold();  // the drives' true positions, consistent with each other
   Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
   for (const TrueStage& stage : stages_) {
     const auto& list = is_camera ? stage.config->carries_cameras : stage.config->carries_models;

@@ -167,6 +167,13 @@ TEST_F(Cli, MissingContextIsAClearError) {
   EXPECT_THAT(no_display.output, HasSubstr("no OpenGL window"));
 }
 
+TEST_F(Cli, GuiWithoutADisplaySaysHowToGetOne) {
+  const CommandResult r = run("gui", "env -u DISPLAY -u WAYLAND_DISPLAY");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("DISPLAY"));
+  EXPECT_THAT(r.output, HasSubstr("xvfb-run"));
+}
+
 TEST_F(Cli, WindowShowsWhatHeadlessRenders) {
   if (std::getenv("DISPLAY") == nullptr) GTEST_SKIP() << "no display (run under xvfb-run)";
   const fs::path shot = dir_ / "window.png", headless = dir_ / "headless.png";

@@ -1,0 +1,597 @@
+#include "assembly/workstation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "core/log_observer.h"
+#include "render/egl_context.h"
+#include "tracking/line_extractor.h"
+
+namespace loupe::assembly {
+namespace {
+
+// A folder for a new session that does not overwrite an earlier one: NAME, NAME_2, NAME_3, ...
+std::filesystem::path fresh_folder(const std::filesystem::path& parent, const std::string& name) {
+  std::filesystem::path p = parent / name;
+  for (int k = 2; std::filesystem::exists(p); ++k) p = parent / (name + "_" + std::to_string(k));
+  return p;
+}
+
+std::string folder_name(const std::string& procedure) {
+  std::string s = procedure;
+  for (char& c : s) {
+    if (c == ' ') c = '_';
+  }
+  return s + "_session";
+}
+
+// Overlay colours: parts as rendered (shaded), edges in amber.
+const cv::Scalar kEdgeColour(0, 200, 255);
+
+}  // namespace
+
+const char* to_string(OverlayMode mode) {
+  switch (mode) {
+    case OverlayMode::kShaded: return "shaded";
+    case OverlayMode::kEdges: return "edges";
+    case OverlayMode::kOff: return "off";
+  }
+  return "?";
+}
+
+Workstation::Workstation(WorkstationOptions options)
+    : options_(std::move(options)), start_(std::chrono::steady_clock::now()) {
+  live_ = options_.live;
+  set_log_observer([this](LogLevel level, const std::string& text) {
+    std::lock_guard lock(log_mutex_);
+    log_.push_back({level, now_s(), text});
+    while (static_cast<int>(log_.size()) > options_.log_lines) log_.pop_front();
+  });
+  // While a move waits for the operator the views stay live (on the procedure's worker).
+  gate_.set_waiting_hook([this] {
+    refresh_views();
+    if (live_) grab_next_camera();
+    publish_axes();
+  });
+  worker_ = std::thread([this] { worker_main(); });
+}
+
+Workstation::~Workstation() {
+  gate_.cancel("the workstation is closing");
+  if (auto* m = motion_.load()) {
+    for (const auto& axis : m->axis_names()) {
+      try {
+        m->stop(axis);
+      } catch (const std::exception&) {
+      }
+    }
+  }
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (worker_.joinable()) worker_.join();
+  set_log_observer({});
+}
+
+double Workstation::now_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+WorkstationState Workstation::state() const {
+  std::lock_guard lock(mutex_);
+  WorkstationState s = state_;
+  if (s.procedure) {
+    s.procedure->pending = gate_.pending();
+    s.procedure->last_move = gate_.last_decided();
+    s.procedure->step_mode = gate_.mode() == OperatorGate::Mode::kStep;
+    s.procedure->paused = paused_;
+  }
+  return s;
+}
+
+CameraFeedState Workstation::feed(const std::string& camera) const {
+  std::lock_guard lock(mutex_);
+  const auto it = feeds_.find(camera);
+  if (it == feeds_.end()) throw Error("workstation: no camera '" + camera + "'");
+  return it->second;
+}
+
+std::vector<LogLine> Workstation::log_lines() const {
+  std::lock_guard lock(log_mutex_);
+  return {log_.begin(), log_.end()};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Commands from the UI thread
+
+void Workstation::enqueue(std::function<void()> command, bool refused_during_procedure, const std::string& what) {
+  if (refused_during_procedure && procedure_active_) {
+    refuse(what + " refused: a procedure is running (pause or abort it first)");
+    std::lock_guard lock(mutex_);
+    ++state_.commands_done;
+    return;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    queue_.push_back(std::move(command));
+  }
+  wake_.notify_all();
+}
+
+void Workstation::refuse(const std::string& message) {
+  LOUPE_LOG(kWarn, message);
+  std::lock_guard lock(mutex_);
+  state_.message = message;
+  ++state_.message_seq;
+}
+
+void Workstation::set_view_window(const std::string& camera, const ViewWindow& window) {
+  {
+    std::lock_guard lock(mutex_);
+    auto it = windows_.find(camera);
+    if (it != windows_.end() && it->second == window) return;
+    windows_[camera] = window;
+  }
+  wake_.notify_all();
+}
+
+void Workstation::set_overlay_mode(OverlayMode mode) {
+  if (overlay_mode_.exchange(mode) == mode) return;
+  wake_.notify_all();
+}
+
+void Workstation::jog(const std::string& axis, double delta) {
+  enqueue([this, axis, delta] { motion_.load()->move_by(axis, delta); }, true, "jog of '" + axis + "'");
+}
+
+void Workstation::go_to(const std::string& axis, double target) {
+  enqueue([this, axis, target] { motion_.load()->move_to(axis, target); }, true, "go-to of '" + axis + "'");
+}
+
+void Workstation::stop_axes() {
+  if (auto* m = motion_.load()) {
+    for (const auto& axis : m->axis_names()) m->stop(axis);
+  }
+}
+
+void Workstation::emergency_stop(const std::string& reason) {
+  hw::MotionLayer* m = motion_.load();
+  if (m != nullptr) m->emergency_stop(reason);
+  gate_.cancel("emergency stop: " + reason);
+  std::lock_guard lock(mutex_);
+  if (m != nullptr) state_.fault = m->fault();
+  if (!state_.fault) state_.fault = "emergency stop: " + reason;
+}
+
+void Workstation::clear_fault() {
+  enqueue([this] {
+    motion_.load()->reset();
+    if (!procedure_active_) gate_.rearm();
+    LOUPE_LOG(kInfo, "workstation: fault cleared by the operator");
+  });
+}
+
+void Workstation::start_procedure(const std::string& name, bool step_mode) {
+  enqueue(
+      [this, name, step_mode] {
+        if (procedure_) finish_procedure();
+        if (const auto f = motion_.load()->fault()) throw Error("cannot start " + name + ": fault latched (" + *f + ")");
+        gate_.rearm();
+        gate_.set_mode(step_mode ? OperatorGate::Mode::kStep : OperatorGate::Mode::kRun);
+        std::string session_dir;
+        if (!options_.out_dir.empty()) {
+          const std::filesystem::path dir = fresh_folder(options_.out_dir, folder_name(name));
+          session_ = std::make_unique<Session>(dir);
+          session_->copy_bench_file(bench_->config().file);
+          if (!bench_->calibration_file().empty()) session_->copy_calibration_file(bench_->calibration_file());
+          WorkstationBench* b = bench_.get();
+          if (b->clock_s()) session_->set_bench_clock([b] { return *b->clock_s(); });
+          session_dir = dir.string();
+        }
+        procedure_ = bench_->make_procedure(name, session_.get());
+        procedure_->set_move_approver(&gate_);
+        procedure_->set_frame_observer(
+            [this](const std::string& camera, const cv::Mat& image) { publish_frame(camera, image, 0); });
+        abort_requested_ = false;
+        paused_ = false;
+        procedure_active_ = true;
+        {
+          std::lock_guard lock(mutex_);
+          state_.procedure = ProcedureStatus{};
+          state_.procedure->session_dir = session_dir;
+        }
+        publish_procedure();
+        LOUPE_LOG(kInfo, "workstation: " << name << " started (" << (step_mode ? "step" : "run") << " mode)"
+                                         << (session_dir.empty() ? "" : ", session " + session_dir));
+      },
+      true, "starting " + name);
+}
+
+void Workstation::set_step_mode(bool step_mode) {
+  gate_.set_mode(step_mode ? OperatorGate::Mode::kStep : OperatorGate::Mode::kRun);
+}
+
+void Workstation::pause_procedure() { paused_ = true; }
+void Workstation::resume_procedure() {
+  paused_ = false;
+  wake_.notify_all();
+}
+
+void Workstation::abort_procedure(const std::string& reason) {
+  if (!procedure_active_) return;
+  abort_requested_ = true;
+  stop_axes();
+  gate_.cancel(reason);
+  enqueue([this, reason] {
+    if (procedure_ && !is_finished(procedure_->state())) procedure_->abort(reason);
+  });
+}
+
+bool Workstation::accept_move(const std::optional<AxisTargets>& edited) {
+  const auto pending = gate_.pending();
+  if (!pending) return false;
+  if (edited) {
+    hw::MotionLayer* m = motion_.load();
+    for (const auto& [axis, target] : *edited) {
+      const hw::AxisLimits& l = m->limits(axis);
+      double planned = target;
+      for (const auto& t : pending->targets) {
+        if (t.first == axis) planned = t.second;
+      }
+      std::string why;
+      if (!std::isfinite(target)) why = "not a number";
+      else if (target < l.soft_min || target > l.soft_max) why = "outside the soft limits";
+      // The edit may not move further from the planned target than one maximum step.
+      else if (std::abs(target - planned) > l.max_step) why = "further from the planned target than one maximum step";
+      if (!why.empty()) {
+        refuse("edited move refused: axis '" + axis + "' " + why);
+        return false;
+      }
+    }
+  }
+  return gate_.accept(edited);
+}
+
+bool Workstation::reject_move(const std::string& reason) { return gate_.reject(reason); }
+
+void Workstation::run_on_worker(const std::function<void(WorkstationBench&)>& fn) {
+  std::mutex m;
+  std::condition_variable cv;
+  bool done = false;
+  std::exception_ptr error;
+  enqueue([&] {
+    try {
+      if (!bench_) throw Error("workstation: the bench is not open");
+      fn(*bench_);
+    } catch (...) {
+      error = std::current_exception();
+    }
+    std::lock_guard lock(m);
+    done = true;
+    cv.notify_all();
+  });
+  std::unique_lock lock(m);
+  cv.wait(lock, [&] { return done; });
+  if (error) std::rethrow_exception(error);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The worker
+
+void Workstation::worker_main() {
+  open_bench();
+  while (true) {
+    {
+      std::unique_lock lock(mutex_);
+      if (stop_) break;
+    }
+    drain_commands();
+    refresh_views();
+    if (bench_ && procedure_active_ && !paused_) {
+      step_procedure();
+      continue;
+    }
+    if (bench_) {
+      const double now = now_s();
+      if (bench_->bench().simulated()) {
+        // The world's clock follows the wall clock while idle (at most 0.25 s per turn).
+        bench_->bench().wait(std::clamp(now - last_advance_s_, 0.0, 0.25));
+      } else {
+        bench_->bench().motion().poll();
+      }
+      last_advance_s_ = now;
+      refresh_views();
+      if (live_) grab_next_camera();
+      publish_axes();
+    }
+    std::unique_lock lock(mutex_);
+    const bool idle = !bench_ || !live_ || state_.cameras.empty();
+    wake_.wait_for(lock, std::chrono::milliseconds(idle ? 20 : 1), [this] { return stop_ || !queue_.empty(); });
+  }
+  // Leave the bench safe and the session closed.
+  try {
+    if (procedure_ && !is_finished(procedure_->state())) procedure_->abort("the workstation closed");
+    finish_procedure();
+  } catch (const std::exception& e) {
+    LOUPE_LOG(kError, "workstation: closing the procedure: " << e.what());
+  }
+  motion_ = nullptr;
+  procedure_.reset();
+  bench_.reset();
+  overlay_renderer_.reset();
+  context_.reset();
+}
+
+void Workstation::open_bench() {
+  try {
+    context_ = EglContext::create();
+    overlay_renderer_ = std::make_unique<Renderer>(*context_);
+    bench_ = open_workstation_bench(options_.bench, *context_);
+    hw::Bench& b = bench_->bench();
+    motion_ = &b.motion();
+    std::lock_guard lock(mutex_);
+    state_.ready = true;
+    state_.bench_name = b.name();
+    state_.simulated = b.simulated();
+    state_.paper = bench_->paper_procedure();
+    state_.cameras = b.camera_names();
+    state_.procedures = bench_->procedures();
+    state_.calibration_file = bench_->calibration_file().string();
+    for (const auto& cam : state_.cameras) {
+      CameraFeedState f;
+      f.camera = cam;
+      f.sensor = b.camera(cam).sensor_size();
+      feeds_[cam] = f;
+      if (!windows_.count(cam)) windows_[cam] = ViewWindow::whole(f.sensor, options_.default_view);
+    }
+  } catch (const std::exception& e) {
+    LOUPE_LOG(kError, "workstation: cannot open the bench: " << e.what());
+    std::lock_guard lock(mutex_);
+    state_.ready = false;
+    state_.error = e.what();
+    return;
+  }
+  for (const auto& cam : state_.cameras) {
+    const OverlayCamera oc = bench_->overlay_camera(cam);
+    std::lock_guard lock(mutex_);
+    feeds_[cam].calibrated = oc.calibrated;
+    feeds_[cam].calibration_note = oc.note;
+  }
+  last_advance_s_ = now_s();
+  publish_axes();
+  LOUPE_LOG(kInfo, "workstation: bench '" << state_.bench_name << "' open ("
+                                          << (state_.simulated ? "simulated" : "hardware") << ")");
+}
+
+void Workstation::drain_commands() {
+  while (true) {
+    std::function<void()> command;
+    {
+      std::lock_guard lock(mutex_);
+      if (queue_.empty()) return;
+      command = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    try {
+      if (!bench_) throw Error("the bench is not open: " + state().error);
+      command();
+    } catch (const std::exception& e) {
+      refuse(e.what());
+    }
+    publish_axes();
+    std::lock_guard lock(mutex_);
+    ++state_.commands_done;
+  }
+}
+
+void Workstation::step_procedure() {
+  procedure_->step();
+  if (abort_requested_ && !is_finished(procedure_->state())) procedure_->abort("aborted by the operator");
+  publish_axes();
+  publish_procedure();
+  if (is_finished(procedure_->state())) finish_procedure();
+}
+
+void Workstation::finish_procedure() {
+  if (!procedure_) return;
+  const std::string name = procedure_->name();
+  LOUPE_LOG(kInfo, "workstation: " << name << " " << to_string(procedure_->state())
+                                   << (procedure_->reason().empty() ? "" : ": " + procedure_->reason()));
+  bench_->finished(*procedure_);
+  publish_procedure();
+  procedure_active_ = false;
+  if (session_) {
+    session_->close();
+    session_.reset();
+  }
+  procedure_.reset();
+  // Another procedure may run next: the gate forgets this one's cancellation.
+  gate_.rearm();
+}
+
+void Workstation::publish_procedure() {
+  if (!procedure_) return;
+  std::lock_guard lock(mutex_);
+  if (!state_.procedure) state_.procedure = ProcedureStatus{};
+  ProcedureStatus& p = *state_.procedure;
+  p.name = procedure_->name();
+  p.state = procedure_->state();
+  p.stage = procedure_->stage();
+  p.reason = procedure_->reason();
+  p.steps = procedure_->steps();
+  p.checklist = procedure_->checklist();
+  p.last_estimate = procedure_->last_estimate();
+  p.history = procedure_->history();
+  p.abort_requested = abort_requested_;
+}
+
+void Workstation::publish_axes() {
+  if (!bench_) return;
+  hw::Bench& b = bench_->bench();
+  hw::MotionLayer& m = b.motion();
+  std::vector<AxisState> axes;
+  for (const auto& stage : b.stages()) {
+    for (const auto& name : stage.axes) {
+      AxisState a;
+      a.name = name;
+      a.stage = stage.name;
+      a.role = stage.role;
+      a.kind = m.kind(name);
+      a.limits = m.limits(name);
+      try {
+        a.status = m.status(name);
+      } catch (const std::exception& e) {
+        a.status.fault = true;
+        a.status.fault_reason = e.what();
+      }
+      axes.push_back(a);
+    }
+  }
+  const auto fault = m.fault();
+  const auto clock = bench_->clock_s();
+  std::lock_guard lock(mutex_);
+  state_.axes = std::move(axes);
+  state_.fault = fault;
+  state_.bench_clock_s = clock;
+}
+
+void Workstation::grab_next_camera() {
+  std::vector<std::string> cameras;
+  {
+    std::lock_guard lock(mutex_);
+    cameras = state_.cameras;
+  }
+  if (cameras.empty()) return;
+  const std::string cam = cameras[next_camera_++ % cameras.size()];
+  {
+    // A failing camera is retried once a second, not every turn.
+    std::lock_guard lock(mutex_);
+    const CameraFeedState& f = feeds_[cam];
+    if (!f.error.empty() && now_s() - f.error_since_s < 1.0) return;
+  }
+  try {
+    hw::Frame frame = bench_->bench().camera(cam).grab();
+    if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
+    publish_frame(cam, tracking::to_grey8(frame.image, "camera '" + cam + "'"), frame.frame_id);
+  } catch (const std::exception& e) {
+    std::lock_guard lock(mutex_);
+    CameraFeedState& f = feeds_[cam];
+    if (f.error.empty()) {
+      f.error_since_s = now_s();
+      LOUPE_LOG(kWarn, "workstation: camera '" << cam << "': " << e.what());
+    }
+    f.error = e.what();
+  }
+}
+
+void Workstation::publish_frame(const std::string& camera, const cv::Mat& image, std::uint64_t frame_id) {
+  last_full_[camera] = image;
+  ViewWindow window;
+  {
+    std::lock_guard lock(mutex_);
+    window = windows_.count(camera) ? windows_[camera] : ViewWindow::whole(image.size(), options_.default_view);
+  }
+  auto view = std::make_shared<ViewImage>(make_view(camera, image, window));
+  view->frame_id = frame_id;
+  auto full = std::make_shared<const cv::Mat>(image);
+  const double t = now_s();
+  std::lock_guard lock(mutex_);
+  CameraFeedState& f = feeds_[camera];
+  if (f.last_frame_s >= 0) {
+    const double dt = std::max(1e-3, t - f.last_frame_s);
+    f.fps = f.fps > 0 ? 0.7 * f.fps + 0.3 / dt : 1.0 / dt;
+  }
+  f.last_frame_s = t;
+  f.error.clear();
+  f.error_since_s = -1;
+  f.view = std::move(view);
+  f.full = std::move(full);
+}
+
+void Workstation::refresh_views() {
+  const OverlayMode mode = overlay_mode_;
+  for (const auto& [camera, frame] : last_full_) {
+    bool stale = false;
+    {
+      std::lock_guard lock(mutex_);
+      const auto& view = feeds_[camera].view;
+      const auto w = windows_.find(camera);
+      stale = view && ((w != windows_.end() && !(clamp_view_window(w->second, frame.size()) == view->window)) ||
+                       view->mode != mode);
+    }
+    if (stale) republish(camera);
+  }
+}
+
+void Workstation::republish(const std::string& camera) {
+  const auto it = last_full_.find(camera);
+  if (it == last_full_.end()) return;
+  ViewWindow window;
+  {
+    std::lock_guard lock(mutex_);
+    window = windows_[camera];
+  }
+  auto view = std::make_shared<ViewImage>(make_view(camera, it->second, window));
+  std::lock_guard lock(mutex_);
+  CameraFeedState& f = feeds_[camera];
+  if (f.view) {
+    view->frame_id = f.view->frame_id;
+    view->grabbed_s = f.view->grabbed_s;
+  }
+  f.view = std::move(view);
+}
+
+ViewImage Workstation::make_view(const std::string& camera, const cv::Mat& image, const ViewWindow& requested) {
+  ViewImage v;
+  v.window = clamp_view_window(requested, image.size());
+  v.image = reduce_to_view(image, v.window);
+  v.grabbed_s = now_s();
+  const OverlayMode mode = overlay_mode_;
+  v.mode = mode;
+  if (mode == OverlayMode::kOff) return v;
+  try {
+    const OverlayCamera oc = bench_->overlay_camera(camera);
+    const Scene scene = bench_->overlay_scene();
+    const Camera in_view = camera_in_view(oc.camera, v.window);
+    RenderRequest req;
+    req.color = mode == OverlayMode::kShaded;
+    req.mask = mode == OverlayMode::kShaded;
+    req.edges = mode == OverlayMode::kEdges;
+    const RenderResult r = overlay_renderer_->render(scene, in_view, req);
+    cv::Mat bgra(v.window.view_size, CV_8UC4, cv::Scalar::all(0));
+    if (mode == OverlayMode::kShaded) {
+      cv::Mat colour;
+      cv::cvtColor(r.color, colour, cv::COLOR_BGR2BGRA);
+      colour.copyTo(bgra, r.mask);
+    } else {
+      bgra.setTo(cv::Scalar(kEdgeColour[0], kEdgeColour[1], kEdgeColour[2], 255), r.edges);
+    }
+    v.overlay = bgra;
+    // Datums: the named points of every model, where they fall in the view.
+    for (const SceneModel& sm : scene.models) {
+      for (const Datum& d : sm.model->datums) {
+        Eigen::Vector3d p = d.point;
+        if (d.kind == Datum::Kind::kSegment) p = 0.5 * (d.point + d.other);
+        const Eigen::Vector3d w = sm.world_from_model * p;
+        const Eigen::Vector2d px = in_view.project(w);
+        if (!px.allFinite() || px.x() < 0 || px.y() < 0 || px.x() >= in_view.width || px.y() >= in_view.height) continue;
+        // One label where several datums crowd (a view of the whole bench shows many).
+        const bool crowded = std::any_of(v.labels.begin(), v.labels.end(),
+                                         [&](const OverlayLabel& l) { return (l.view_px - px).norm() < 14.0; });
+        if (crowded || v.labels.size() >= 16) continue;
+        v.labels.push_back({sm.name + "/" + d.name, w, px});
+      }
+    }
+  } catch (const std::exception& e) {
+    LOUPE_LOG(kWarn, "workstation: overlay of '" << camera << "': " << e.what());
+  }
+  return v;
+}
+
+bool Workstation::procedure_active() const { return procedure_active_; }
+
+}  // namespace loupe::assembly

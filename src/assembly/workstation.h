@@ -1,0 +1,222 @@
+#pragma once
+// The workstation model (DESIGN.md, "The workstation"): everything the operator's window shows
+// and does, without the window, so that tests drive it directly. It owns one worker thread that
+// opens the bench (its cameras render on the worker's OpenGL context), grabs the cameras in turn
+// and hands over the newest frame of each already reduced to its view with the AR overlay, carries
+// out stage commands through the motion layer, and steps the running procedure. The UI thread
+// only reads copies of the state and queues commands; nothing it calls waits for a grab, a move or
+// a procedure cycle. The emergency stop goes to the motion layer at once, never behind the queue.
+//
+// On the simulated bench all cameras share the bench's one OpenGL context and clock, so one worker
+// grabs them in turn (DESIGN.md's "a worker per camera feed" would serialise on that context
+// anyway); between grabs the world's clock follows the wall clock so that jogged stages move.
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "assembly/operator_gate.h"
+#include "assembly/procedure.h"
+#include "assembly/view_window.h"
+#include "assembly/workstation_bench.h"
+#include "core/log.h"
+#include "hw/bench.h"
+#include "render/renderer.h"
+
+namespace loupe::assembly {
+
+enum class OverlayMode { kShaded, kEdges, kOff };
+const char* to_string(OverlayMode mode);
+
+struct OverlayLabel {
+  std::string text;             // "model/datum"
+  Eigen::Vector3d world_mm;     // its world coordinates (nominal kinematics)
+  Eigen::Vector2d view_px;      // where in the view
+};
+
+// One frame of a view, immutable once published.
+struct ViewImage {
+  cv::Mat image;    // 8-bit grey or BGR, window.view_size
+  cv::Mat overlay;  // BGRA of the same size (alpha 0 where nothing is drawn); empty: none
+  ViewWindow window;
+  OverlayMode mode = OverlayMode::kShaded;  // what the overlay was made for
+  std::vector<OverlayLabel> labels;
+  std::uint64_t frame_id = 0;
+  double grabbed_s = 0.0;  // workstation clock (seconds since it started)
+};
+
+struct CameraFeedState {
+  std::string camera;
+  cv::Size sensor;
+  std::shared_ptr<const ViewImage> view;  // null before the first frame
+  std::shared_ptr<const cv::Mat> full;    // the newest frame at full size (the pixel readout)
+  double fps = 0.0;
+  double last_frame_s = -1.0;  // workstation clock; -1: none yet
+  std::string error;           // the camera's last failure ("" while it delivers)
+  double error_since_s = -1.0;
+  bool calibrated = false;
+  std::string calibration_note;
+};
+
+struct AxisState {
+  std::string name, stage;
+  hw::StageRole role = hw::StageRole::kOther;
+  hw::AxisKind kind = hw::AxisKind::kTranslation;
+  hw::AxisStatus status;
+  hw::AxisLimits limits;
+};
+
+struct ProcedureStatus {
+  std::string name;
+  ProcedureState state = ProcedureState::kReady;
+  std::string stage, reason;
+  int steps = 0;
+  std::vector<std::string> checklist;
+  nlohmann::json last_estimate;
+  std::vector<nlohmann::json> history;
+  std::optional<PendingMove> pending;    // waiting for the operator (Step mode)
+  std::optional<PendingMove> last_move;  // the last one decided
+  bool step_mode = false;
+  bool abort_requested = false;
+  bool paused = false;  // between cycles, at the operator's request
+  std::string session_dir;
+};
+
+struct WorkstationState {
+  bool ready = false;  // the bench is open
+  std::string error;   // why it could not be opened
+  std::string bench_name, paper;
+  bool simulated = false;
+  std::vector<std::string> cameras, procedures;
+  std::vector<AxisState> axes;
+  std::optional<std::string> fault;  // latched in the motion layer
+  std::optional<ProcedureStatus> procedure;
+  std::string message;             // the last refusal or error of a command, for the status line
+  std::uint64_t message_seq = 0;   // counts them
+  std::uint64_t commands_done = 0; // commands the worker has carried out (or refused)
+  std::optional<double> bench_clock_s;
+  std::string calibration_file;
+};
+
+struct LogLine {
+  LogLevel level = LogLevel::kInfo;
+  double t_s = 0.0;
+  std::string text;
+};
+
+struct WorkstationOptions {
+  WorkstationBenchOptions bench;
+  std::filesystem::path out_dir;  // sessions go here; empty: procedures run without a session
+  cv::Size default_view{640, 536};
+  bool live = true;  // grab the cameras when no procedure runs
+  int log_lines = 500;
+};
+
+class Workstation {
+ public:
+  explicit Workstation(WorkstationOptions options);
+  // Aborts a running procedure, stops every axis, joins the worker.
+  ~Workstation();
+  Workstation(const Workstation&) = delete;
+  Workstation& operator=(const Workstation&) = delete;
+
+  double now_s() const;  // the workstation clock
+  WorkstationState state() const;
+  CameraFeedState feed(const std::string& camera) const;
+  std::vector<LogLine> log_lines() const;
+
+  // Views and overlay.
+  void set_view_window(const std::string& camera, const ViewWindow& window);
+  void set_overlay_mode(OverlayMode mode);
+  OverlayMode overlay_mode() const { return overlay_mode_; }
+  void set_live(bool live) { live_ = live; }
+
+  // Stage commands, carried out by the worker through the motion layer. A refusal (limits, a
+  // latched fault, a running procedure) is logged and becomes state().message.
+  void jog(const std::string& axis, double delta);  // mm or rad
+  void go_to(const std::string& axis, double target);
+  void stop_axes();
+  // Stops every axis now (from this thread) and latches the fault until clear_fault().
+  void emergency_stop(const std::string& reason);
+  void clear_fault();
+
+  // Procedures (by name, from state().procedures). Step mode: each move waits for accept/reject.
+  void start_procedure(const std::string& name, bool step_mode);
+  void set_step_mode(bool step_mode);
+  void pause_procedure();
+  void resume_procedure();
+  // Stops motion at once and aborts; the session is closed consistently.
+  void abort_procedure(const std::string& reason = "aborted by the operator");
+  // Answers the pending move; an edit is checked against the axes' limits first (refused with the
+  // reason otherwise). False when nothing was pending or the edit was refused.
+  bool accept_move(const std::optional<AxisTargets>& edited = std::nullopt);
+  bool reject_move(const std::string& reason);
+
+  // Runs `fn` on the worker with the bench (for tests and tools); waits for it. Throws what fn
+  // throws, or loupe::Error when the bench is not open.
+  void run_on_worker(const std::function<void(WorkstationBench&)>& fn);
+
+ private:
+  struct Feed;
+  void worker_main();
+  void open_bench();
+  void drain_commands();
+  void enqueue(std::function<void()> command, bool refused_during_procedure = false, const std::string& what = "");
+  void refuse(const std::string& message);
+  void step_procedure();
+  void finish_procedure();
+  void grab_next_camera();
+  void publish_frame(const std::string& camera, const cv::Mat& image, std::uint64_t frame_id);
+  // Re-makes the views whose window or overlay mode changed from the kept frames.
+  void refresh_views();
+  void republish(const std::string& camera);
+  ViewImage make_view(const std::string& camera, const cv::Mat& image, const ViewWindow& window);
+  void publish_axes();
+  void publish_procedure();
+  bool procedure_active() const;
+
+  WorkstationOptions options_;
+  const std::chrono::steady_clock::time_point start_;
+
+  // Worker-only.
+  std::unique_ptr<GlContext> context_;
+  std::unique_ptr<Renderer> overlay_renderer_;
+  std::unique_ptr<WorkstationBench> bench_;
+  std::unique_ptr<Procedure> procedure_;
+  std::unique_ptr<Session> session_;
+  std::size_t next_camera_ = 0;
+  double last_advance_s_ = 0.0;
+  std::map<std::string, cv::Mat> last_full_;  // per camera, the newest frame
+
+  // Shared.
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> queue_;
+  bool stop_ = false;
+  WorkstationState state_;
+  std::map<std::string, CameraFeedState> feeds_;
+  std::map<std::string, ViewWindow> windows_;
+  mutable std::mutex log_mutex_;  // log_ only (the logger calls in with its own lock held)
+  std::deque<LogLine> log_;
+  std::atomic<hw::MotionLayer*> motion_{nullptr};
+  std::atomic<OverlayMode> overlay_mode_{OverlayMode::kShaded};
+  std::atomic<bool> live_{true};
+  std::atomic<bool> procedure_active_{false};
+  std::atomic<bool> abort_requested_{false};
+  std::atomic<bool> paused_{false};
+  OperatorGate gate_;
+  std::thread worker_;
+};
+
+}  // namespace loupe::assembly

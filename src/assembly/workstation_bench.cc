@@ -1,0 +1,218 @@
+#include "assembly/workstation_bench.h"
+
+#include <algorithm>
+#include <iomanip>
+#include <sstream>
+
+#include "assembly/align000_trial.h"
+#include "assembly/paper000_features.h"
+#include "assembly/peg002_trial.h"
+#include "core/error.h"
+#include "hw/simulated_bench.h"
+
+namespace loupe::assembly {
+namespace {
+
+std::string fixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+bool has_camera(const hw::BenchConfig& config, const std::string& name) {
+  const auto& cams = config.nominal.cameras;
+  return std::any_of(cams.begin(), cams.end(), [&](const Camera& c) { return c.name == name; });
+}
+
+std::string paper_of(const hw::BenchConfig& config, const std::string& asked) {
+  if (!asked.empty()) return asked;
+  return has_camera(config, "CCD-3") ? "peg002" : "align000";
+}
+
+// Paper 002's simulated bench: the trial's bench as made, the carrier at its feeding position,
+// and the chessboard views the trial's operator shows CCD-3 for the intrinsics.
+class Peg002SimulatedBench : public WorkstationBench {
+ public:
+  Peg002SimulatedBench(const hw::BenchConfig& base, const WorkstationBenchOptions& o, GlContext& context) {
+    Peg002TrialOptions to;
+    to.um_per_px = o.um_per_px;
+    trial_ = std::make_unique<Peg002Trial>(base, o.seed, to, &context, nullptr);
+    options_ = to;
+    if (!o.calibration_file.empty()) load_calibration(o.calibration_file);
+  }
+  hw::Bench& bench() override { return trial_->bench(); }
+  const hw::BenchConfig& config() const override { return trial_->config(); }
+  std::string paper_procedure() const override { return "peg002"; }
+  std::vector<std::string> procedures() const override { return {"peg002"}; }
+  std::unique_ptr<Procedure> make_procedure(const std::string& name, Session* session) override {
+    if (name != "peg002") throw Error("the peg002 bench has no procedure '" + name + "' (it has: peg002)");
+    return std::make_unique<Peg002Procedure>(trial_->bench(), trial_->config(), trial_->calibration(), session,
+                                             options_.procedure);
+  }
+  std::optional<double> clock_s() const override { return trial_->bench().world().clock().now_s(); }
+
+ private:
+  std::unique_ptr<Peg002Trial> trial_;
+  Peg002TrialOptions options_;
+};
+
+// Paper 000's simulated bench: the Jacobians come from the calibration set or from a Jacobian
+// calibration run on this bench (the first procedure then).
+class Align000SimulatedBench : public WorkstationBench {
+ public:
+  Align000SimulatedBench(const hw::BenchConfig& base, const WorkstationBenchOptions& o, GlContext& context) {
+    trial_ = std::make_unique<Align000Trial>(base, o.seed, options_, &context, nullptr);
+    if (!o.calibration_file.empty()) load_calibration(o.calibration_file);
+    if (calibration_) jacobians_ = Align000Calibration::from_set(*calibration_);
+  }
+  hw::Bench& bench() override { return trial_->bench(); }
+  const hw::BenchConfig& config() const override { return trial_->config(); }
+  std::string paper_procedure() const override { return "align000"; }
+  std::vector<std::string> procedures() const override { return {"jacobian calibration", "align000"}; }
+  std::unique_ptr<Procedure> make_procedure(const std::string& name, Session* session) override {
+    (void)session;  // the Jacobian run logs nothing of its own
+    if (name == "jacobian calibration") {
+      return std::make_unique<JacobianCalibrationRun>(trial_->bench(), trial_->config(), options_.jacobians);
+    }
+    if (name != "align000") {
+      throw Error("the align000 bench has no procedure '" + name + "' (it has: jacobian calibration, align000)");
+    }
+    if (const auto m = jacobians_.missing(); !m.empty()) {
+      std::string list;
+      for (const auto& s : m) list += (list.empty() ? "" : ", ") + s;
+      throw Error("align000 needs the image Jacobians (missing: " + list +
+                  "): run the Jacobian calibration first, or open a calibration set that has them");
+    }
+    return std::make_unique<Align000Procedure>(trial_->bench(), trial_->config(), jacobians_, session,
+                                               options_.procedure);
+  }
+  void finished(Procedure& p) override {
+    if (auto* run = dynamic_cast<JacobianCalibrationRun*>(&p); run && run->state() == ProcedureState::kSucceeded) {
+      jacobians_ = Align000Calibration::from_run(run->result());
+    }
+  }
+  std::optional<double> clock_s() const override { return trial_->bench().world().clock().now_s(); }
+
+ private:
+  Align000TrialOptions options_;
+  std::unique_ptr<Align000Trial> trial_;
+  Align000Calibration jacobians_;
+};
+
+// Real drivers (hardware/bench.h's open_bench). Procedures need their calibration from the set.
+class HardwareWorkstationBench : public WorkstationBench {
+ public:
+  HardwareWorkstationBench(const hw::BenchConfig& config, const WorkstationBenchOptions& o)
+      : config_(config), paper_(paper_of(config, o.procedure)) {
+    bench_ = hw::open_bench(config_, false);
+    if (!o.calibration_file.empty()) load_calibration(o.calibration_file);
+  }
+  hw::Bench& bench() override { return *bench_; }
+  const hw::BenchConfig& config() const override { return config_; }
+  std::string paper_procedure() const override { return paper_; }
+  std::vector<std::string> procedures() const override { return {paper_}; }
+  std::unique_ptr<Procedure> make_procedure(const std::string& name, Session* session) override {
+    if (name != paper_) throw Error("this bench has no procedure '" + name + "' (it has: " + paper_ + ")");
+    if (!calibration_) {
+      throw Error(name + " on a hardware bench needs a calibration set (--calibration FILE): none was opened");
+    }
+    if (name == "align000") {
+      const Align000Calibration c = Align000Calibration::from_set(*calibration_);
+      if (const auto m = c.missing(); !m.empty()) {
+        throw Error("align000 needs the image Jacobians, which " + calibration_file_.string() + " lacks");
+      }
+      return std::make_unique<Align000Procedure>(*bench_, config_, c, session, Align000Options::fast());
+    }
+    Peg002Calibration c;
+    const auto& ccd3 = calibration_->camera(Peg002Options{}.ccd3);
+    if (!ccd3.intrinsics) {
+      throw Error("peg002 needs CCD-3's intrinsics, which " + calibration_file_.string() + " lacks");
+    }
+    c.intrinsics = ccd3.intrinsics->intrinsics;
+    return std::make_unique<Peg002Procedure>(*bench_, config_, c, session, Peg002Options{});
+  }
+
+ private:
+  hw::BenchConfig config_;
+  std::string paper_;
+  std::unique_ptr<hw::Bench> bench_;
+};
+
+}  // namespace
+
+void WorkstationBenchOptions::check() const {
+  if (bench_file.empty()) throw Error("workstation: a bench file is needed");
+  if (!(um_per_px >= 3.0 && um_per_px <= 5.0)) throw Error("workstation: um_per_px must be in [3, 5]");
+  if (!procedure.empty() && procedure != "align000" && procedure != "peg002") {
+    throw Error("workstation: procedure must be align000 or peg002, got '" + procedure + "'");
+  }
+}
+
+void WorkstationBench::load_calibration(const std::filesystem::path& file) {
+  calibration_ = calib::load_calibration_set(file);
+  calibration_file_ = file;
+}
+
+Scene WorkstationBench::overlay_scene() const {
+  hw::MotionLayer& motion = const_cast<WorkstationBench*>(this)->bench().motion();
+  std::map<std::string, double> travel;
+  for (const auto& stage : config().stages) {
+    for (const auto& axis : stage.axes) {
+      if (!motion.has_axis(axis.drive.name)) continue;
+      travel[axis.drive.name] = motion.status(axis.drive.name).position - axis.drive.initial_position;
+    }
+  }
+  return nominal_scene_after(config(), travel);
+}
+
+OverlayCamera WorkstationBench::overlay_camera(const std::string& name) const {
+  OverlayCamera out;
+  out.camera = overlay_scene().camera(name);
+  // The zoom lens's setting is known to the lab; the nominal camera follows it.
+  auto& self = *const_cast<WorkstationBench*>(this);
+  if (const auto* sim = dynamic_cast<const hw::SimulatedBench*>(&self.bench())) {
+    const double z = sim->world().zoom(name);
+    if (out.camera.is_pinhole()) {
+      PinholeIntrinsics k = out.camera.pinhole();
+      k.fx *= z;
+      k.fy *= z;
+      k.s *= z;
+      out.camera.intrinsics = k;
+    } else {
+      TelecentricIntrinsics t = out.camera.telecentric();
+      t.sx *= z;
+      t.sy *= z;
+      out.camera.intrinsics = t;
+    }
+  }
+  out.note = "uncalibrated (nominal)";
+  if (!calibration_) return out;
+  for (const auto& c : calibration_->cameras) {
+    if (c.name != name) continue;
+    if (c.virtual_camera) {
+      PinholeIntrinsics k = PinholeIntrinsics::from_K(c.virtual_camera->K);
+      if (c.intrinsics) k.distortion = c.intrinsics->intrinsics.distortion;
+      out.camera.intrinsics = k;
+      out.camera.cam_from_world = c.virtual_camera->cam_from_world;
+      out.calibrated = true;
+      out.note = "virtual camera, residual " + fixed(c.virtual_camera->residual_px, 2) + " px (" +
+                 calibration_->created_utc + ")";
+    } else if (c.intrinsics && out.camera.is_pinhole()) {
+      out.camera.intrinsics = c.intrinsics->intrinsics;
+      out.calibrated = true;
+      out.note = "intrinsics, rms " + fixed(c.intrinsics->avg_reprojection_error_px, 2) + " px, nominal pose (" +
+                 calibration_->created_utc + ")";
+    }
+  }
+  return out;
+}
+
+std::unique_ptr<WorkstationBench> open_workstation_bench(const WorkstationBenchOptions& o, GlContext& context) {
+  o.check();
+  const hw::BenchConfig config = hw::load_bench_config(o.bench_file);
+  if (config.hardware && !o.simulate) return std::make_unique<HardwareWorkstationBench>(config, o);
+  if (paper_of(config, o.procedure) == "peg002") return std::make_unique<Peg002SimulatedBench>(config, o, context);
+  return std::make_unique<Align000SimulatedBench>(config, o, context);
+}
+
+}  // namespace loupe::assembly

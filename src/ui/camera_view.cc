@@ -1,0 +1,136 @@
+#include "ui/camera_view.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <imgui.h>
+
+namespace loupe::ui {
+namespace {
+
+ImTextureID tex(unsigned int name) { return reinterpret_cast<ImTextureID>(static_cast<std::uintptr_t>(name)); }
+
+}  // namespace
+
+std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, ViewTextures& textures, WidgetRects& rects,
+                                             float opacity, float width, float height) {
+  const assembly::CameraFeedState feed = ws.feed(camera_);
+  std::optional<PixelReadout> readout;
+  ImGui::BeginChild(("view:" + camera_).c_str(), ImVec2(width, height), true,
+                    ImGuiWindowFlags_NoScrollbar | ImGuiWindowFlags_NoScrollWithMouse);
+  // Title line: camera, frame rate and age, calibration.
+  const double age = feed.last_frame_s < 0 ? -1 : ws.now_s() - feed.last_frame_s;
+  ImGui::Text("%s", camera_.c_str());
+  ImGui::SameLine();
+  if (age < 0) {
+    ImGui::TextDisabled("no frame yet");
+  } else {
+    ImGui::Text("%.1f fps, frame age %.1f s", feed.fps, age);
+  }
+  ImGui::SameLine();
+  if (feed.calibrated) {
+    ImGui::TextColored(ImVec4(0.4f, 0.9f, 0.4f, 1), "calibrated");
+  } else {
+    ImGui::TextColored(ImVec4(1.0f, 0.7f, 0.2f, 1), "uncalibrated");
+  }
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", feed.calibration_note.c_str());
+  if (!feed.error.empty()) {
+    ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "no frames for %.1f s: %s", ws.now_s() - feed.error_since_s,
+                       feed.error.c_str());
+  }
+
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  const ImVec2 avail = ImGui::GetContentRegionAvail();
+  const float vw = std::max(16.0f, avail.x), vh = std::max(16.0f, avail.y);
+  rects.record("view:" + camera_, {origin.x, origin.y, origin.x + vw, origin.y + vh});
+  const float iw = float(feed.sensor.width), ih = float(feed.sensor.height);
+  if (iw <= 0 || ih <= 0) {
+    ImGui::EndChild();
+    return readout;
+  }
+  const float fit = std::min(vw / iw, vh / ih);
+  if (zoom_ <= 0) {
+    zoom_ = fit;
+    centre_u_ = iw / 2;
+    centre_v_ = ih / 2;
+  }
+  ImGui::InvisibleButton(("canvas:" + camera_).c_str(), ImVec2(vw, vh));
+  const bool hovered = ImGui::IsItemHovered();
+  ImGuiIO& io = ImGui::GetIO();
+  // Screen position of pixel-edge coordinate (e_u, e_v): origin + view centre + zoom (e - centre).
+  auto to_screen = [&](double eu, double ev) {
+    return ImVec2(float(origin.x + vw / 2 + zoom_ * (eu - centre_u_)), float(origin.y + vh / 2 + zoom_ * (ev - centre_v_)));
+  };
+  auto to_edge = [&](ImVec2 s) {
+    return std::pair<double, double>{centre_u_ + (s.x - origin.x - vw / 2) / zoom_, centre_v_ + (s.y - origin.y - vh / 2) / zoom_};
+  };
+  if (hovered && io.MouseWheel != 0) {
+    // Zoom about the cursor: the image point under it stays under it.
+    const auto [eu, ev] = to_edge(io.MousePos);
+    const float z = std::clamp(zoom_ * std::pow(1.25f, io.MouseWheel), fit, kMaxZoom);
+    centre_u_ = eu - (io.MousePos.x - origin.x - vw / 2) / z;
+    centre_v_ = ev - (io.MousePos.y - origin.y - vh / 2) / z;
+    zoom_ = z;
+  }
+  if (ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
+    centre_u_ -= io.MouseDelta.x / zoom_;
+    centre_v_ -= io.MouseDelta.y / zoom_;
+  }
+  // Keep the view on the image.
+  const double half_u = vw / 2 / zoom_, half_v = vh / 2 / zoom_;
+  centre_u_ = half_u * 2 >= iw ? iw / 2 : std::clamp(centre_u_, half_u, iw - half_u);
+  centre_v_ = half_v * 2 >= ih ? ih / 2 : std::clamp(centre_v_, half_v, ih - half_v);
+
+  // Ask the worker for the visible part at its on-screen size.
+  assembly::ViewWindow want;
+  const int x0 = std::max(0, int(std::floor(centre_u_ - half_u))), y0 = std::max(0, int(std::floor(centre_v_ - half_v)));
+  const int x1 = std::min(int(iw), int(std::ceil(centre_u_ + half_u))), y1 = std::min(int(ih), int(std::ceil(centre_v_ + half_v)));
+  want.image_rect = cv::Rect(x0, y0, std::max(1, x1 - x0), std::max(1, y1 - y0));
+  want.view_size = cv::Size(std::max(1, int(std::lround(want.image_rect.width * zoom_))),
+                            std::max(1, int(std::lround(want.image_rect.height * zoom_))));
+  ws.set_view_window(camera_, want);
+
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  dl->PushClipRect(origin, ImVec2(origin.x + vw, origin.y + vh), true);
+  dl->AddRectFilled(origin, ImVec2(origin.x + vw, origin.y + vh), IM_COL32(20, 20, 24, 255));
+  const ViewTexture& t = textures.update(camera_, feed.view);
+  if (feed.view) {
+    // Draw the frame where its window lies now (a frame made for an older zoom still fits).
+    const cv::Rect& r = feed.view->window.image_rect;
+    const ImVec2 a = to_screen(r.x, r.y), b = to_screen(r.x + r.width, r.y + r.height);
+    dl->AddImage(tex(t.image), a, b);
+    if (!feed.view->overlay.empty() && t.overlay != 0 && opacity > 0) {
+      dl->AddImage(tex(t.overlay), a, b, ImVec2(0, 0), ImVec2(1, 1),
+                   IM_COL32(255, 255, 255, int(std::lround(255 * std::clamp(opacity, 0.0f, 1.0f)))));
+    }
+    const double sx = double(b.x - a.x) / feed.view->window.view_size.width;
+    const double sy = double(b.y - a.y) / feed.view->window.view_size.height;
+    for (const auto& label : feed.view->labels) {
+      const ImVec2 p(float(a.x + sx * (label.view_px.x() + 0.5)), float(a.y + sy * (label.view_px.y() + 0.5)));
+      dl->AddCircleFilled(p, 3.0f, IM_COL32(80, 255, 80, 255));
+      dl->AddText(ImVec2(p.x + 5, p.y - 7), IM_COL32(80, 255, 80, 255), label.text.c_str());
+      if (hovered && std::hypot(io.MousePos.x - p.x, io.MousePos.y - p.y) < 8) {
+        ImGui::SetTooltip("%s\n(%.4f, %.4f, %.4f) mm, world", label.text.c_str(), label.world_mm.x(), label.world_mm.y(),
+                          label.world_mm.z());
+      }
+    }
+  }
+  dl->PopClipRect();
+
+  if (hovered) {
+    const auto [eu, ev] = to_edge(io.MousePos);
+    PixelReadout p;
+    p.camera = camera_;
+    p.u = int(std::floor(eu));  // pixel u covers edges [u, u + 1): its centre is u in OpenCV's convention
+    p.v = int(std::floor(ev));
+    if (feed.full && p.u >= 0 && p.v >= 0 && p.u < feed.full->cols && p.v < feed.full->rows) {
+      p.grey = feed.full->channels() == 1 ? feed.full->at<unsigned char>(p.v, p.u) : feed.full->at<cv::Vec3b>(p.v, p.u)[1];
+    }
+    readout = p;
+  }
+  ImGui::EndChild();
+  return readout;
+}
+
+}  // namespace loupe::ui

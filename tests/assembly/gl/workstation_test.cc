@@ -1,0 +1,162 @@
+// The workstation model on paper 002's simulated bench, driven as the window drives it: live
+// views reduced to their windows, a jog through the motion layer, the emergency stop latching and
+// refusing the next jog, and a procedure in Step mode held at its first move, rejected, stopped
+// with a consistent session.
+#include "assembly/workstation.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <thread>
+
+#include "assembly/session_replay.h"
+
+namespace loupe::assembly {
+namespace {
+
+std::filesystem::path source_dir() {
+  const char* s = std::getenv("LOUPE_SOURCE_DIR");
+  return s ? std::filesystem::path(s) : std::filesystem::path();
+}
+
+// Polls `done` for up to timeout_s.
+template <typename F>
+bool eventually(F done, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return done();
+}
+
+const AxisState& axis(const WorkstationState& s, const std::string& name) {
+  for (const auto& a : s.axes) {
+    if (a.name == name) return a;
+  }
+  throw Error("no axis " + name);
+}
+
+class WorkstationOnPeg002Bench : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    out_ = std::filesystem::temp_directory_path() / "loupe_workstation_test";
+    std::filesystem::remove_all(out_);
+    WorkstationOptions o;
+    o.bench.bench_file = source_dir() / "assets/benches/paper002.json";
+    o.out_dir = out_;
+    o.default_view = {320, 268};
+    ws_ = std::make_unique<Workstation>(o);
+    ASSERT_TRUE(eventually([&] { return ws_->state().ready || !ws_->state().error.empty(); }, 60)) << "bench not open";
+    ASSERT_TRUE(ws_->state().ready) << ws_->state().error;
+  }
+  void TearDown() override {
+    ws_.reset();
+    std::filesystem::remove_all(out_);
+  }
+  // The carrier's X axis (the first translation of the carrier).
+  std::string carrier_x() const {
+    for (const auto& a : ws_->state().axes) {
+      if (a.role == hw::StageRole::kCarrier) return a.name;
+    }
+    return "";
+  }
+  void wait_commands(std::uint64_t done) {
+    ASSERT_TRUE(eventually([&] { return ws_->state().commands_done >= done; }, 30));
+  }
+  std::filesystem::path out_;
+  std::unique_ptr<Workstation> ws_;
+};
+
+TEST_F(WorkstationOnPeg002Bench, ViewsShowEachCameraReducedToItsWindow) {
+  const WorkstationState s = ws_->state();
+  ASSERT_EQ(s.cameras, (std::vector<std::string>{"CCD-1", "CCD-2", "CCD-3"}));
+  EXPECT_EQ(s.paper, "peg002");
+  for (const auto& cam : s.cameras) {
+    ASSERT_TRUE(eventually([&] { return ws_->feed(cam).view != nullptr; }, 60)) << cam;
+    const CameraFeedState f = ws_->feed(cam);
+    EXPECT_LE(f.view->image.cols, 320) << cam;
+    EXPECT_EQ(f.view->image.size(), f.view->window.view_size);
+    EXPECT_EQ(f.full->size(), f.sensor) << cam;
+    EXPECT_EQ(f.view->overlay.size(), f.view->image.size()) << cam << ": the overlay has the view's size";
+    EXPECT_FALSE(f.calibrated);
+    EXPECT_EQ(f.calibration_note, "uncalibrated (nominal)");
+  }
+  // A zoomed window: the worker re-reduces the kept frame at once.
+  const ViewWindow zoomed{cv::Rect(1000, 800, 100, 80), cv::Size(400, 320)};
+  ws_->set_view_window("CCD-3", zoomed);
+  ASSERT_TRUE(eventually([&] { return ws_->feed("CCD-3").view->window == zoomed; }, 30));
+  const CameraFeedState f = ws_->feed("CCD-3");
+  EXPECT_EQ(f.view->image.at<uchar>(0, 0), f.full->at<uchar>(800, 1000)) << "4x magnified: nearest pixel";
+}
+
+TEST_F(WorkstationOnPeg002Bench, JogMovesOneStepAndEmergencyStopRefusesTheNext) {
+  const std::string x = carrier_x();
+  ASSERT_FALSE(x.empty());
+  const double before = axis(ws_->state(), x).status.target;
+  std::uint64_t done = ws_->state().commands_done;
+  ws_->jog(x, 0.010);
+  wait_commands(++done);
+  EXPECT_NEAR(axis(ws_->state(), x).status.target, before + 0.010, 1e-9);
+  // The simulated stage gets there on the bench's clock, which follows the wall clock while idle.
+  EXPECT_TRUE(eventually([&] { return std::abs(axis(ws_->state(), x).status.position - (before + 0.010)) < 0.0015; }, 30));
+
+  ws_->emergency_stop("test");
+  ASSERT_TRUE(ws_->state().fault);  // at once, not after the queue
+  EXPECT_NE(ws_->state().fault->find("emergency stop"), std::string::npos);
+  const std::uint64_t seq = ws_->state().message_seq;
+  ws_->jog(x, 0.010);
+  wait_commands(++done);
+  EXPECT_GT(ws_->state().message_seq, seq);
+  EXPECT_NE(ws_->state().message.find("fault latched"), std::string::npos) << ws_->state().message;
+  EXPECT_NEAR(axis(ws_->state(), x).status.target, before + 0.010, 1e-9) << "the refused jog did not move";
+
+  ws_->clear_fault();
+  wait_commands(++done);
+  EXPECT_FALSE(ws_->state().fault);
+  // Outside the soft limits: refused with the reason.
+  ws_->go_to(x, 1e6);
+  wait_commands(++done);
+  EXPECT_NE(ws_->state().message.find("soft limits"), std::string::npos) << ws_->state().message;
+}
+
+TEST_F(WorkstationOnPeg002Bench, StepModeHoldsTheFirstMoveAndRejectingItStopsSafely) {
+  ws_->start_procedure("peg002", true);
+  ASSERT_TRUE(eventually([&] {
+    const auto s = ws_->state();
+    return s.procedure && (s.procedure->pending || is_finished(s.procedure->state));
+  }, 120));
+  WorkstationState s = ws_->state();
+  ASSERT_TRUE(s.procedure->pending) << s.procedure->reason;
+  const PendingMove m = *s.procedure->pending;
+  EXPECT_EQ(m.procedure, "peg002");
+  EXPECT_FALSE(m.targets.empty());
+  EXPECT_FALSE(s.procedure->checklist.empty());
+  // Held: the axes are where they were while the move waits.
+  std::map<std::string, double> targets;
+  for (const auto& a : s.axes) targets[a.name] = a.status.target;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  for (const auto& a : ws_->state().axes) EXPECT_EQ(a.status.target, targets[a.name]) << a.name;
+  // A jog while a procedure runs is refused.
+  const std::uint64_t seq = ws_->state().message_seq;
+  ws_->jog(m.targets[0].first, 0.001);
+  EXPECT_GT(ws_->state().message_seq, seq);
+
+  EXPECT_TRUE(ws_->reject_move("test rejects it"));
+  ASSERT_TRUE(eventually([&] { return is_finished(ws_->state().procedure->state); }, 30));
+  s = ws_->state();
+  EXPECT_EQ(s.procedure->state, ProcedureState::kAborted);
+  EXPECT_NE(s.procedure->reason.find("test rejects it"), std::string::npos) << s.procedure->reason;
+  for (const auto& a : s.axes) EXPECT_EQ(a.status.target, targets[a.name]) << a.name << " moved";
+  // The session is complete and readable.
+  ASSERT_FALSE(s.procedure->session_dir.empty());
+  ws_.reset();  // closes everything
+  const SessionLog log = read_session(s.procedure->session_dir);
+  EXPECT_FALSE(log.records.empty());
+  EXPECT_TRUE(log.ended_cleanly);
+}
+
+}  // namespace
+}  // namespace loupe::assembly

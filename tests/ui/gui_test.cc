@@ -1,0 +1,137 @@
+// The operator window in a real window (run under xvfb-run), driven through ImGui's io at the
+// widgets' recorded rectangles: a jog button moves its axis by one step, Escape latches the
+// emergency stop and the next jog is refused, and paper 002's peg-in-hole runs in Step mode to
+// the end, each move accepted in the window, checked against the bench's truth. Screenshots of
+// each state are kept in the build's test_artifacts/.
+#include "ui/gui_app.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include "hw/simulated_bench.h"
+#include "assembly/peg002_procedure.h"
+
+namespace loupe::ui {
+namespace {
+
+std::filesystem::path source_dir() {
+  const char* s = std::getenv("LOUPE_SOURCE_DIR");
+  return s ? std::filesystem::path(s) : std::filesystem::path();
+}
+
+std::filesystem::path artifact(const std::string& name) {
+  std::filesystem::create_directories(LOUPE_TEST_ARTIFACT_DIR);
+  return std::filesystem::path(LOUPE_TEST_ARTIFACT_DIR) / name;
+}
+
+const assembly::AxisState* find_axis(const assembly::WorkstationState& s, hw::StageRole role) {
+  for (const auto& a : s.axes) {
+    if (a.role == role) return &a;
+  }
+  return nullptr;
+}
+
+double target_of(const assembly::WorkstationState& s, const std::string& name) {
+  for (const auto& a : s.axes) {
+    if (a.name == name) return a.status.target;
+  }
+  return NAN;
+}
+
+class Gui : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (std::getenv("DISPLAY") == nullptr) GTEST_SKIP() << "no display (run under xvfb-run)";
+    out_ = std::filesystem::temp_directory_path() / "loupe_gui_test";
+    std::filesystem::remove_all(out_);
+    GuiOptions o;
+    o.workstation.bench.bench_file = source_dir() / "assets/benches/paper002.json";
+    o.workstation.out_dir = out_;
+    o.width = 1500;
+    o.height = 950;
+    app_ = std::make_unique<GuiApp>(o);
+    ASSERT_TRUE(app_->run_until([&] { return ws().state().ready || !ws().state().error.empty(); }, 60));
+    ASSERT_TRUE(ws().state().ready) << ws().state().error;
+  }
+  void TearDown() override {
+    app_.reset();
+    std::filesystem::remove_all(out_);
+  }
+  assembly::Workstation& ws() { return app_->workstation(); }
+  // Clicks a widget and runs frames until the driver is done and the worker has carried out `commands` more.
+  void click(const std::string& id) {
+    app_->driver().click(id);
+    ASSERT_TRUE(app_->run_until([&] { return app_->driver().idle(); }, 10)) << id;
+    ASSERT_TRUE(app_->driver().missing_widget().empty()) << "not drawn: " << app_->driver().missing_widget();
+  }
+  std::filesystem::path out_;
+  std::unique_ptr<GuiApp> app_;
+};
+
+TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
+  // Every camera's view shows a frame.
+  ASSERT_TRUE(app_->run_until([&] {
+    for (const auto& cam : ws().state().cameras) {
+      if (!ws().feed(cam).view) return false;
+    }
+    return true;
+  }, 90));
+  app_->screenshot(artifact("gui_live.png"));
+
+  const assembly::AxisState* x = find_axis(ws().state(), hw::StageRole::kCarrier);
+  ASSERT_NE(x, nullptr);
+  const std::string name = x->name;
+  const double before = x->status.target;
+  std::uint64_t done = ws().state().commands_done;
+  click("jog+:" + name);  // the default step: 1 um
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().commands_done > done; }, 10));
+  EXPECT_NEAR(target_of(ws().state(), name), before + 0.001, 1e-9);
+
+  app_->driver().press_key(GLFW_KEY_ESCAPE);
+  ASSERT_TRUE(app_->run_until([&] { return app_->driver().idle(); }, 10));
+  ASSERT_TRUE(ws().state().fault) << "Escape latches the emergency stop";
+  app_->screenshot(artifact("gui_estop.png"));
+  done = ws().state().commands_done;
+  click("jog+:" + name);
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().commands_done > done; }, 10));
+  EXPECT_NEAR(target_of(ws().state(), name), before + 0.001, 1e-9) << "refused while the fault is latched";
+  EXPECT_NE(ws().state().message.find("fault latched"), std::string::npos) << ws().state().message;
+  click("clear_fault");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().fault; }, 10));
+}
+
+TEST_F(Gui, Peg002InStepModeToTheInsertionAcceptingEachMove) {
+  click("proc_step");
+  int accepted = 0;
+  const bool finished = app_->run_until([&] {
+    const auto s = ws().state();
+    if (!s.procedure) return false;
+    if (s.procedure->pending && app_->driver().idle()) {
+      if (accepted == 0) app_->screenshot(artifact("gui_step_pending.png"));
+      app_->driver().click("move_accept");
+      ++accepted;
+    }
+    return assembly::is_finished(s.procedure->state);
+  }, 400);
+  ASSERT_TRUE(finished) << "peg002 did not finish";
+  app_->screenshot(artifact("gui_peg002_done.png"));
+  const auto s = ws().state();
+  EXPECT_EQ(s.procedure->state, assembly::ProcedureState::kSucceeded) << s.procedure->reason;
+  EXPECT_GT(accepted, 3);
+  // Against the truth: the peg's tip went into the hole (within its 10 um clearance).
+  double lateral_um = NAN;
+  ws().run_on_worker([&](assembly::WorkstationBench& b) {
+    const auto* sim = dynamic_cast<const hw::SimulatedBench*>(&b.bench());
+    ASSERT_NE(sim, nullptr);
+    const assembly::Peg002TruthError e = assembly::peg002_truth_error(sim->world().true_scene(), "rod", "peg");
+    lateral_um = 1000 * e.lateral_mm();
+  });
+  EXPECT_LT(lateral_um, 10.0);
+}
+
+}  // namespace
+}  // namespace loupe::ui
