@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/log_observer.h"
+#include "assembly/view_jog.h"
 #include "render/egl_context.h"
 #include "tracking/line_extractor.h"
 
@@ -150,6 +151,63 @@ void Workstation::jog(const std::string& axis, double delta) {
 
 void Workstation::go_to(const std::string& axis, double target) {
   enqueue([this, axis, target] { motion_.load()->move_to(axis, target); }, true, "go-to of '" + axis + "'");
+}
+
+void Workstation::jog_in_view(const std::string& camera, const std::string& stage,
+                              const Eigen::Vector3d& direction_in_camera, double distance_mm) {
+  enqueue(
+      [this, camera, stage, direction_in_camera, distance_mm] {
+        const hw::StageConfig* sc = nullptr;
+        for (const auto& st : bench_->config().stages) {
+          if (st.name == stage) sc = &st;
+        }
+        if (sc == nullptr) throw Error("jog in " + camera + ": no stage '" + stage + "'");
+        // A stage that carries the camera moves the view the other way.
+        const bool carries_camera =
+            std::find(sc->carries_cameras.begin(), sc->carries_cameras.end(), camera) != sc->carries_cameras.end();
+        const auto travel = stage_travel_for_view_direction(*sc, bench_->overlay_camera(camera).camera,
+                                                            direction_in_camera, carries_camera ? -distance_mm : distance_mm);
+        hw::MotionLayer& m = *motion_.load();
+        // Checked before any axis moves: a refusal leaves every axis where it was.
+        for (const auto& [axis, d] : travel) {
+          const hw::AxisLimits& l = m.limits(axis);
+          const double target = m.status(axis).target + d;
+          if (target < l.soft_min || target > l.soft_max) {
+            throw Error("jog in " + camera + " refused: axis '" + axis + "' would leave its soft limits");
+          }
+          if (std::abs(d) > l.max_step) throw Error("jog in " + camera + " refused: axis '" + axis + "' step too large");
+        }
+        for (const auto& [axis, d] : travel) m.move_by(axis, d);
+      },
+      true, "jog in " + camera);
+}
+
+void Workstation::measure(const std::string& camera, const Eigen::Vector2d& pixel, bool second) {
+  enqueue([this, camera, pixel, second] {
+    const Scene scene = bench_->overlay_scene();
+    if (!ray_caster_) {
+      ray_caster_ = std::make_unique<tracking::RayCaster>(scene);
+    } else {
+      ray_caster_->update_from(scene);
+    }
+    const OverlayCamera oc = bench_->overlay_camera(camera);
+    const tracking::RayHit hit = ray_caster_->cast_pixel(oc.camera, pixel);
+    PointMeasurement p;
+    p.camera = camera;
+    p.pixel = pixel;
+    p.hit = hit.hit;
+    if (hit.hit) {
+      p.model = ray_caster_->model_name(hit.model);
+      p.part = ray_caster_->part_name(hit.model, hit.part);
+      p.world_mm = hit.point_world;
+      p.model_mm = hit.point_model;
+    }
+    LOUPE_LOG(kInfo, "measure " << camera << " (" << pixel.x() << ", " << pixel.y() << "): "
+                                << (hit.hit ? p.model + "/" + p.part : std::string("nothing hit")));
+    std::lock_guard lock(mutex_);
+    (second ? state_.second_point : state_.first_point) = p;
+    if (!second) state_.second_point.reset();
+  });
 }
 
 void Workstation::stop_axes() {

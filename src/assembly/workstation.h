@@ -33,6 +33,7 @@
 #include "core/log.h"
 #include "hw/bench.h"
 #include "render/renderer.h"
+#include "tracking/ray_caster.h"
 
 namespace loupe::assembly {
 
@@ -93,6 +94,16 @@ struct ProcedureStatus {
   std::string session_dir;
 };
 
+// A point measured by clicking a view: the ray of the pixel through the overlay's camera cast
+// into the overlay's scene (Embree, tracking/ray_caster.h).
+struct PointMeasurement {
+  std::string camera;
+  Eigen::Vector2d pixel{0, 0};  // full-image OpenCV pixels
+  bool hit = false;
+  std::string model, part;
+  Eigen::Vector3d world_mm{0, 0, 0}, model_mm{0, 0, 0};
+};
+
 struct WorkstationState {
   bool ready = false;  // the bench is open
   std::string error;   // why it could not be opened
@@ -107,6 +118,8 @@ struct WorkstationState {
   std::uint64_t commands_done = 0; // commands the worker has carried out (or refused)
   std::optional<double> bench_clock_s;
   std::string calibration_file;
+  // The last click (first) and shift-click (second) measurements.
+  std::optional<PointMeasurement> first_point, second_point;
 };
 
 struct LogLine {
@@ -146,6 +159,14 @@ class Workstation {
   // latched fault, a running procedure) is logged and becomes state().message.
   void jog(const std::string& axis, double delta);  // mm or rad
   void go_to(const std::string& axis, double target);
+  // Moves `stage`'s translation axes so that what `camera` sees moves by distance_mm along
+  // direction_in_camera (x right, y down, z away from the camera): view_jog.h. All axes are
+  // checked against their limits before any moves.
+  void jog_in_view(const std::string& camera, const std::string& stage, const Eigen::Vector3d& direction_in_camera,
+                   double distance_mm);
+  // Ray-casts a pixel of a camera's full image into the overlay's scene; `second`: the
+  // shift-clicked point whose distance to the first is shown.
+  void measure(const std::string& camera, const Eigen::Vector2d& pixel, bool second);
   void stop_axes();
   // Stops every axis now (from this thread) and latches the fault until clear_fault().
   void emergency_stop(const std::string& reason);
@@ -198,6 +219,7 @@ class Workstation {
   std::size_t next_camera_ = 0;
   double last_advance_s_ = 0.0;
   std::map<std::string, cv::Mat> last_full_;  // per camera, the newest frame
+  std::unique_ptr<tracking::RayCaster> ray_caster_;  // the overlay's scene, built at the first click
 
   // Shared.
   mutable std::mutex mutex_;

@@ -116,8 +116,21 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, ViewText
       }
     }
   }
+  // A click (no drag) measures the point under it; shift-click a second one.
+  if (ImGui::IsItemDeactivated() && io.MouseDragMaxDistanceSqr[0] < 9.0f) {
+    const auto [eu, ev] = to_edge(io.MousePos);
+    ws.measure(camera_, Eigen::Vector2d(eu - 0.5, ev - 0.5), io.KeyShift);
+  }
+  // The measured points of this camera.
+  const assembly::WorkstationState st = ws.state();
+  for (const auto* p : {&st.first_point, &st.second_point}) {
+    if (!*p || (*p)->camera != camera_) continue;
+    const ImVec2 c = to_screen((*p)->pixel.x() + 0.5, (*p)->pixel.y() + 0.5);
+    const ImU32 colour = p == &st.first_point ? IM_COL32(255, 80, 255, 255) : IM_COL32(80, 200, 255, 255);
+    dl->AddLine(ImVec2(c.x - 7, c.y), ImVec2(c.x + 7, c.y), colour, 2.0f);
+    dl->AddLine(ImVec2(c.x, c.y - 7), ImVec2(c.x, c.y + 7), colour, 2.0f);
+  }
   dl->PopClipRect();
-
   if (hovered) {
     const auto [eu, ev] = to_edge(io.MousePos);
     PixelReadout p;

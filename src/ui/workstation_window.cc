@@ -65,6 +65,17 @@ void WorkstationWindow::draw(float width, float height) {
     if (ImGui::IsKeyPressed(GLFW_KEY_S, false)) ws_.set_overlay_mode(assembly::OverlayMode::kShaded);
     if (ImGui::IsKeyPressed(GLFW_KEY_O, false)) ws_.set_overlay_mode(assembly::OverlayMode::kOff);
   }
+  // Keyboard jog in the chosen camera's image: arrows move what it shows left, right, up, down;
+  // PgUp / PgDn along its optical axis (towards / away). Ctrl: 1 um, plain: 10 um, Shift: 100 um.
+  if (!io.WantTextInput && s.ready && !jog_camera_.empty() && !jog_stage_.empty()) {
+    const double step_mm = io.KeyCtrl ? 0.001 : io.KeyShift ? 0.1 : 0.01;
+    const std::pair<int, Eigen::Vector3d> keys[] = {
+        {GLFW_KEY_RIGHT, {1, 0, 0}}, {GLFW_KEY_LEFT, {-1, 0, 0}},    {GLFW_KEY_DOWN, {0, 1, 0}},
+        {GLFW_KEY_UP, {0, -1, 0}},   {GLFW_KEY_PAGE_UP, {0, 0, -1}}, {GLFW_KEY_PAGE_DOWN, {0, 0, 1}}};
+    for (const auto& [key, dir] : keys) {
+      if (ImGui::IsKeyPressed(key, true)) ws_.jog_in_view(jog_camera_, jog_stage_, dir, step_mm);
+    }
+  }
   if (views_.empty() && s.ready) {
     for (const auto& cam : s.cameras) views_.emplace_back(cam);
   }
@@ -107,6 +118,21 @@ void WorkstationWindow::draw_views(const assembly::WorkstationState& s, float x,
       ImGui::Text("%s  u %d  v %d", readout_->camera.c_str(), readout_->u, readout_->v);
     }
   }
+  // The clicked points: part, world and part coordinates, and the distance between two.
+  for (const auto* p : {&s.first_point, &s.second_point}) {
+    if (!*p) continue;
+    const auto& m = **p;
+    if (!m.hit) {
+      ImGui::Text("%s (%.1f, %.1f): no model there", m.camera.c_str(), m.pixel.x(), m.pixel.y());
+      continue;
+    }
+    ImGui::Text("%s %s/%s  world (%.4f, %.4f, %.4f) mm  part (%.4f, %.4f, %.4f) mm", p == &s.first_point ? "A" : "B",
+                m.model.c_str(), m.part.c_str(), m.world_mm.x(), m.world_mm.y(), m.world_mm.z(), m.model_mm.x(),
+                m.model_mm.y(), m.model_mm.z());
+  }
+  if (s.first_point && s.second_point && s.first_point->hit && s.second_point->hit) {
+    ImGui::Text("|AB| = %.2f um", 1000.0 * (s.second_point->world_mm - s.first_point->world_mm).norm());
+  }
   // A grid of views: as many columns as fit the cameras best.
   const int n = static_cast<int>(views_.size());
   const ImVec2 avail = ImGui::GetContentRegionAvail();
@@ -126,7 +152,10 @@ void WorkstationWindow::draw_views(const assembly::WorkstationState& s, float x,
   readout_.reset();
   for (int i = 0; i < n; ++i) {
     if (i % best_cols != 0) ImGui::SameLine();
-    if (auto r = views_[i].draw(ws_, textures_, rects_, opacity_, cw, ch)) readout_ = r;
+    if (auto r = views_[i].draw(ws_, textures_, rects_, opacity_, cw, ch)) {
+      readout_ = r;
+      jog_camera_ = r->camera;  // the keyboard jog follows the view under the cursor
+    }
   }
   ImGui::End();
 }
@@ -169,6 +198,36 @@ void WorkstationWindow::draw_estop(const assembly::WorkstationState& s) {
 }
 
 void WorkstationWindow::draw_stages(const assembly::WorkstationState& s) {
+  // Which stage the keyboard jogs (stages with translation axes).
+  std::vector<std::string> movable;
+  for (const auto& a : s.axes) {
+    if (a.kind == hw::AxisKind::kTranslation && a.role != hw::StageRole::kGripper &&
+        (movable.empty() || movable.back() != a.stage)) {
+      movable.push_back(a.stage);
+    }
+  }
+  if (!movable.empty()) {
+    if (std::find(movable.begin(), movable.end(), jog_stage_) == movable.end()) {
+      // By default the stage an operator moves by hand: paper 002's carrier, paper 000's manipulator.
+      jog_stage_ = movable.front();
+      for (const auto& a : s.axes) {
+        if (a.role == hw::StageRole::kCarrier || a.role == hw::StageRole::kManipulator) {
+          jog_stage_ = a.stage;
+          break;
+        }
+      }
+    }
+    ImGui::SetNextItemWidth(170);
+    if (ImGui::BeginCombo("keyboard jog", jog_stage_.c_str())) {
+      for (const auto& m : movable) {
+        if (ImGui::Selectable(m.c_str(), m == jog_stage_)) jog_stage_ = m;
+      }
+      ImGui::EndCombo();
+    }
+    rects_.record_last_item("jog_stage");
+    ImGui::SameLine();
+    ImGui::TextDisabled("in %s", jog_camera_.empty() ? "(hover a view)" : jog_camera_.c_str());
+  }
   std::string stage;
   for (const auto& a : s.axes) {
     if (a.stage != stage) {

@@ -55,6 +55,7 @@ class WorkstationWindow {
   int procedure_choice_ = 0;
   int log_level_ = 1;  // info
   std::optional<PixelReadout> readout_;
+  std::string jog_camera_, jog_stage_;  // the keyboard jog's view and stage
   std::deque<double> frame_ms_;
 };
 

@@ -102,6 +102,24 @@ TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
   EXPECT_NE(ws().state().message.find("fault latched"), std::string::npos) << ws().state().message;
   click("clear_fault");
   ASSERT_TRUE(app_->run_until([&] { return !ws().state().fault; }, 10));
+
+  // A click on CCD-3's view measures the model point under it; the right arrow, with the cursor
+  // over that view, jogs the keyboard's stage (the carrier, which carries CCD-3) by 10 um.
+  const auto view = app_->window().rects().find("view:CCD-3");
+  ASSERT_TRUE(view);
+  app_->driver().click_at(view->cx(), view->cy());
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().first_point.has_value(); }, 20));
+  EXPECT_EQ(ws().state().first_point->camera, "CCD-3");
+  const double x_before = target_of(ws().state(), name);
+  done = ws().state().commands_done;
+  app_->driver().press_key(GLFW_KEY_RIGHT);
+  ASSERT_TRUE(app_->run_until([&] { return app_->driver().idle() && ws().state().commands_done > done; }, 10));
+  const auto s = ws().state();
+  EXPECT_EQ(s.message.find("cannot move"), std::string::npos) << s.message;
+  std::string targets;
+  for (const auto& a : s.axes) targets += a.name + "=" + std::to_string(a.status.target) + " ";
+  EXPECT_GT(std::abs(target_of(s, name) - x_before), 0.005) << "CCD-3's image x is mostly the carrier's X: " << targets;
+  app_->screenshot(artifact("gui_measure.png"));
 }
 
 TEST_F(Gui, Peg002InStepModeToTheInsertionAcceptingEachMove) {

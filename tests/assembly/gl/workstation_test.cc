@@ -158,5 +158,49 @@ TEST_F(WorkstationOnPeg002Bench, StepModeHoldsTheFirstMoveAndRejectingItStopsSaf
   EXPECT_TRUE(log.ended_cleanly);
 }
 
+TEST_F(WorkstationOnPeg002Bench, ClickMeasuresTheModelPointAndKeyboardJogFollowsTheImage) {
+  // The hole centre's projection in CCD-3 (through the overlay's camera) hits the rod near it.
+  Eigen::Vector2d pixel;
+  Eigen::Vector3d hole;
+  ws_->run_on_worker([&](WorkstationBench& b) {
+    const Scene scene = b.overlay_scene();
+    const SceneModel& rod = scene.model("rod");
+    hole = rod.world_from_model * rod.model->datum("hole_centre").point;
+    // Just beside the hole (its centre is empty): 0.1 mm along the camera's x.
+    const Camera cam = b.overlay_camera("CCD-3").camera;
+    pixel = cam.project(hole + 0.1 * (cam.cam_from_world.linear().transpose() * Eigen::Vector3d::UnitX()));
+  });
+  ws_->measure("CCD-3", pixel, false);
+  ASSERT_TRUE(eventually([&] { return ws_->state().first_point.has_value(); }, 30));
+  const PointMeasurement m = *ws_->state().first_point;
+  ASSERT_TRUE(m.hit);
+  EXPECT_EQ(m.model, "rod");
+  EXPECT_LT((m.world_mm - hole).norm(), 0.2) << "the rod's face around the hole";
+  ws_->measure("CCD-3", pixel + Eigen::Vector2d(20, 0), true);
+  ASSERT_TRUE(eventually([&] { return ws_->state().second_point.has_value(); }, 30));
+  EXPECT_TRUE(ws_->state().second_point->hit);
+
+  // Right in CCD-1's image: the carrier moves along CCD-1's x axis in the world.
+  std::map<std::string, double> before;
+  for (const auto& a : ws_->state().axes) before[a.name] = a.status.target;
+  Eigen::Vector3d cam_x;
+  ws_->run_on_worker([&](WorkstationBench& b) {
+    cam_x = b.overlay_camera("CCD-1").camera.cam_from_world.linear().transpose() * Eigen::Vector3d::UnitX();
+  });
+  const std::uint64_t done = ws_->state().commands_done;
+  ws_->jog_in_view("CCD-1", "carrier", {1, 0, 0}, 0.01);
+  wait_commands(done + 1);
+  Eigen::Vector3d moved = Eigen::Vector3d::Zero();
+  const WorkstationState s = ws_->state();
+  EXPECT_TRUE(s.message.empty()) << s.message;
+  int k = 0;
+  for (const auto& a : s.axes) {
+    if (a.role != hw::StageRole::kCarrier) continue;
+    moved(k++) = a.status.target - before[a.name];  // the carrier's axes are world X, Y, Z
+  }
+  EXPECT_NEAR(moved.norm(), 0.01, 1e-6);
+  EXPECT_GT(moved.normalized().dot(cam_x), 0.99);
+}
+
 }  // namespace
 }  // namespace loupe::assembly
