@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/log_observer.h"
+#include "assembly/session_replay.h"
 #include "assembly/view_jog.h"
 #include "render/egl_context.h"
 #include "tracking/line_extractor.h"
@@ -41,6 +42,11 @@ const char* to_string(OverlayMode mode) {
   }
   return "?";
 }
+
+struct Workstation::Replay {
+  SessionLog log;
+  std::vector<std::size_t> frames;  // indices of the frame records in log.records
+};
 
 Workstation::Workstation(WorkstationOptions options)
     : options_(std::move(options)), start_(std::chrono::steady_clock::now()) {
@@ -210,6 +216,89 @@ void Workstation::measure(const std::string& camera, const Eigen::Vector2d& pixe
   });
 }
 
+void Workstation::open_replay(const std::filesystem::path& folder) {
+  enqueue(
+      [this, folder] {
+        auto r = std::make_unique<Replay>();
+        r->log = read_session(folder);
+        for (std::size_t i = 0; i < r->log.records.size(); ++i) {
+          const SessionRecord& rec = r->log.records[i];
+          if (rec.kind != record_kind::kFrame) continue;
+          const std::string cam = rec.payload.value("camera", std::string());
+          if (!feeds_.count(cam)) {
+            throw Error("replay of " + folder.string() + ": its camera '" + cam +
+                        "' is not on this bench; open the window on the session's bench.json");
+          }
+          r->frames.push_back(i);
+        }
+        if (r->frames.empty()) throw Error("replay of " + folder.string() + ": the session saved no frames");
+        replay_ = std::move(r);
+        replaying_ = true;
+        {
+          std::lock_guard lock(mutex_);
+          state_.replay = ReplayStatus{};
+          state_.replay->folder = folder.string();
+          state_.replay->frames = static_cast<int>(replay_->frames.size());
+        }
+        show_replay_frame(0);
+        LOUPE_LOG(kInfo, "workstation: replaying " << folder.string() << " (" << replay_->frames.size() << " frames)");
+      },
+      true, "replay");
+}
+
+void Workstation::replay_step(int delta) {
+  enqueue([this, delta] {
+    if (!replay_) throw Error("replay: no session is open");
+    int index = 0;
+    {
+      std::lock_guard lock(mutex_);
+      index = state_.replay ? state_.replay->index : 0;
+    }
+    show_replay_frame(std::clamp(index + delta, 0, static_cast<int>(replay_->frames.size()) - 1));
+  });
+}
+
+void Workstation::close_replay() {
+  enqueue([this] {
+    replay_.reset();
+    shown_positions_.reset();
+    replaying_ = false;
+    std::lock_guard lock(mutex_);
+    state_.replay.reset();
+  });
+}
+
+void Workstation::show_replay_frame(int index) {
+  const SessionRecord& frame = replay_->log.records[replay_->frames[index]];
+  // The axis targets commanded up to this frame, from the bench file's initial positions.
+  std::map<std::string, double> positions;
+  for (const auto& stage : bench_->config().stages) {
+    for (const auto& axis : stage.axes) positions[axis.drive.name] = axis.drive.initial_position;
+  }
+  nlohmann::json estimate;
+  for (std::size_t i = 0; i < replay_->frames[index]; ++i) {
+    const SessionRecord& r = replay_->log.records[i];
+    if (r.kind == record_kind::kCommand && r.payload.contains("axis") && r.payload.contains("to")) {
+      positions[r.payload["axis"].get<std::string>()] = r.payload["to"].get<double>();
+    }
+    if (r.kind == record_kind::kEstimate) estimate = r.payload;
+  }
+  SessionReplay reader(replay_->log);
+  const cv::Mat image = tracking::to_grey8(reader.load_frame(frame), "replay frame");
+  const std::string camera = frame.payload.value("camera", std::string());
+  shown_positions_ = positions;
+  publish_frame(camera, image, frame.payload.value("frame", 0));
+  std::lock_guard lock(mutex_);
+  ReplayStatus& s = *state_.replay;
+  s.index = index;
+  s.camera = camera;
+  s.procedure = frame.context.procedure;
+  s.stage = frame.context.stage;
+  s.step = frame.context.step;
+  s.bench_time_s = frame.bench_time_s;
+  s.last_estimate = estimate;
+}
+
 void Workstation::stop_axes() {
   if (auto* m = motion_.load()) {
     for (const auto& axis : m->axis_names()) m->stop(axis);
@@ -238,6 +327,13 @@ void Workstation::start_procedure(const std::string& name, bool step_mode) {
       [this, name, step_mode] {
         if (procedure_) finish_procedure();
         if (const auto f = motion_.load()->fault()) throw Error("cannot start " + name + ": fault latched (" + *f + ")");
+        if (replay_) {  // back to the live bench
+          replay_.reset();
+          shown_positions_.reset();
+          replaying_ = false;
+          std::lock_guard lock(mutex_);
+          state_.replay.reset();
+        }
         gate_.rearm();
         gate_.set_mode(step_mode ? OperatorGate::Mode::kStep : OperatorGate::Mode::kRun);
         std::string session_dir;
@@ -363,8 +459,12 @@ void Workstation::worker_main() {
       }
       last_advance_s_ = now;
       refresh_views();
-      if (live_) grab_next_camera();
-      publish_axes();
+      if (live_ && !replaying_) grab_next_camera();
+      // A hardware axis's status is a round trip on its serial line: 20 times a second is plenty.
+      if (bench_->bench().simulated() || now - last_axes_s_ >= 0.05) {
+        publish_axes();
+        last_axes_s_ = now;
+      }
     }
     std::unique_lock lock(mutex_);
     const bool idle = !bench_ || !live_ || state_.cameras.empty();
@@ -378,6 +478,7 @@ void Workstation::worker_main() {
     LOUPE_LOG(kError, "workstation: closing the procedure: " << e.what());
   }
   motion_ = nullptr;
+  replay_.reset();
   procedure_.reset();
   bench_.reset();
   overlay_renderer_.reset();
@@ -612,8 +713,8 @@ ViewImage Workstation::make_view(const std::string& camera, const cv::Mat& image
   v.mode = mode;
   if (mode == OverlayMode::kOff) return v;
   try {
-    const OverlayCamera oc = bench_->overlay_camera(camera);
-    const Scene scene = bench_->overlay_scene();
+    const Scene scene = shown_positions_ ? bench_->overlay_scene_at(*shown_positions_) : bench_->overlay_scene();
+    const OverlayCamera oc = bench_->overlay_camera(camera, scene);
     const Camera in_view = camera_in_view(oc.camera, v.window);
     RenderRequest req;
     req.color = mode == OverlayMode::kShaded;

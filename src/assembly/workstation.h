@@ -104,6 +104,17 @@ struct PointMeasurement {
   Eigen::Vector3d world_mm{0, 0, 0}, model_mm{0, 0, 0};
 };
 
+// A recorded session shown in the views, one saved frame at a time.
+struct ReplayStatus {
+  std::string folder;
+  int frames = 0;   // frame records in the session
+  int index = -1;   // the one shown
+  std::string camera, procedure, stage;
+  int step = -1;
+  std::optional<double> bench_time_s;
+  nlohmann::json last_estimate;  // the last estimate record before the frame (null if none)
+};
+
 struct WorkstationState {
   bool ready = false;  // the bench is open
   std::string error;   // why it could not be opened
@@ -118,6 +129,7 @@ struct WorkstationState {
   std::uint64_t commands_done = 0; // commands the worker has carried out (or refused)
   std::optional<double> bench_clock_s;
   std::string calibration_file;
+  std::optional<ReplayStatus> replay;
   // The last click (first) and shift-click (second) measurements.
   std::optional<PointMeasurement> first_point, second_point;
 };
@@ -184,6 +196,13 @@ class Workstation {
   bool accept_move(const std::optional<AxisTargets>& edited = std::nullopt);
   bool reject_move(const std::string& reason);
 
+  // Replay: opens a session folder recorded on this bench (refused while a procedure runs) and
+  // shows its saved frames in their cameras' views, the overlay at the axis targets the session
+  // had commanded by then; live grabbing pauses until close_replay().
+  void open_replay(const std::filesystem::path& folder);
+  void replay_step(int delta);  // to the next (+1) or an earlier (-1) frame
+  void close_replay();
+
   // Runs `fn` on the worker with the bench (for tests and tools); waits for it. Throws what fn
   // throws, or loupe::Error when the bench is not open.
   void run_on_worker(const std::function<void(WorkstationBench&)>& fn);
@@ -218,8 +237,13 @@ class Workstation {
   std::unique_ptr<Session> session_;
   std::size_t next_camera_ = 0;
   double last_advance_s_ = 0.0;
+  double last_axes_s_ = 0.0;
   std::map<std::string, cv::Mat> last_full_;  // per camera, the newest frame
-  std::unique_ptr<tracking::RayCaster> ray_caster_;  // the overlay's scene, built at the first click
+  std::unique_ptr<tracking::RayCaster> ray_caster_;
+  struct Replay;
+  std::unique_ptr<Replay> replay_;
+  void show_replay_frame(int index);
+  std::optional<std::map<std::string, double>> shown_positions_;  // replay: the recorded targets  // the overlay's scene, built at the first click
 
   // Shared.
   mutable std::mutex mutex_;
@@ -237,6 +261,7 @@ class Workstation {
   std::atomic<bool> procedure_active_{false};
   std::atomic<bool> abort_requested_{false};
   std::atomic<bool> paused_{false};
+  std::atomic<bool> replaying_{false};
   OperatorGate gate_;
   std::thread worker_;
 };

@@ -153,21 +153,27 @@ void WorkstationBench::load_calibration(const std::filesystem::path& file) {
   calibration_file_ = file;
 }
 
-Scene WorkstationBench::overlay_scene() const {
+std::map<std::string, double> WorkstationBench::encoder_positions() const {
   hw::MotionLayer& motion = const_cast<WorkstationBench*>(this)->bench().motion();
+  std::map<std::string, double> out;
+  for (const auto& name : motion.axis_names()) out[name] = motion.status(name).position;
+  return out;
+}
+
+Scene WorkstationBench::overlay_scene_at(const std::map<std::string, double>& positions) const {
   std::map<std::string, double> travel;
   for (const auto& stage : config().stages) {
     for (const auto& axis : stage.axes) {
-      if (!motion.has_axis(axis.drive.name)) continue;
-      travel[axis.drive.name] = motion.status(axis.drive.name).position - axis.drive.initial_position;
+      const auto it = positions.find(axis.drive.name);
+      if (it != positions.end()) travel[axis.drive.name] = it->second - axis.drive.initial_position;
     }
   }
   return nominal_scene_after(config(), travel);
 }
 
-OverlayCamera WorkstationBench::overlay_camera(const std::string& name) const {
+OverlayCamera WorkstationBench::overlay_camera(const std::string& name, const Scene& scene) const {
   OverlayCamera out;
-  out.camera = overlay_scene().camera(name);
+  out.camera = scene.camera(name);
   // The zoom lens's setting is known to the lab; the nominal camera follows it.
   auto& self = *const_cast<WorkstationBench*>(this);
   if (const auto* sim = dynamic_cast<const hw::SimulatedBench*>(&self.bench())) {

@@ -5,6 +5,7 @@
 // worker thread, whose OpenGL context the simulated cameras render with.
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -58,8 +59,13 @@ class WorkstationBench {
   // What the operator sees overlaid: the nominal scene moved by the stages' travel so far (the
   // encoders against the bench file's initial positions), through the calibrated camera when the
   // calibration set has one.
-  Scene overlay_scene() const;
-  OverlayCamera overlay_camera(const std::string& camera) const;
+  Scene overlay_scene() const { return overlay_scene_at(encoder_positions()); }
+  // The same with the axes at `positions` (absolute, mm or rad; axes not given: initial), as a
+  // replayed session had commanded them.
+  Scene overlay_scene_at(const std::map<std::string, double>& positions) const;
+  std::map<std::string, double> encoder_positions() const;
+  OverlayCamera overlay_camera(const std::string& camera) const { return overlay_camera(camera, overlay_scene()); }
+  OverlayCamera overlay_camera(const std::string& camera, const Scene& scene) const;
   const std::optional<calib::CalibrationSet>& calibration() const { return calibration_; }
   const std::filesystem::path& calibration_file() const { return calibration_file_; }
 

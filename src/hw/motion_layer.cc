@@ -109,18 +109,30 @@ void MotionLayer::stop(const std::string& name) {
   entry(name).axis->stop();
 }
 
+void MotionLayer::stop_all_now(const std::string& fault) {
+  // Every axis is told, and the fault latches, even when a device fails to answer: the failures
+  // join the fault's reason instead of cutting the stop short.
+  std::string failures;
+  for (const auto& name : order_) {
+    try {
+      axes_[name].axis->emergency_stop();
+    } catch (const std::exception& e) {
+      failures += std::string(failures.empty() ? "" : "; ") + e.what();
+    }
+  }
+  if (!fault_) fault_ = fault + (failures.empty() ? "" : " (stopping failed: " + failures + ")");
+}
+
 void MotionLayer::emergency_stop(const std::string& reason) {
   const auto lock = hold();
-  for (const auto& name : order_) axes_[name].axis->emergency_stop();
-  if (!fault_) fault_ = "emergency stop: " + reason;
+  stop_all_now("emergency stop: " + reason);
   LOUPE_LOG(kWarn, "motion layer: " << *fault_);
 }
 
 void MotionLayer::report_fault(const std::string& reason) {
   const auto lock = hold();
   // A fault stops everything where it is, as the emergency stop does.
-  for (const auto& name : order_) axes_[name].axis->emergency_stop();
-  if (!fault_) fault_ = reason;
+  stop_all_now(reason);
   LOUPE_LOG(kWarn, "motion layer: fault: " << reason);
 }
 

@@ -87,6 +87,7 @@ class MotionLayer {
   Entry& entry(const std::string& name);
   const Entry& entry(const std::string& name) const;
   void refuse_if_faulted(const std::string& what) const;
+  void stop_all_now(const std::string& fault);
 
   std::map<std::string, Entry> axes_;
   std::vector<std::string> order_;

@@ -3,6 +3,7 @@
 // (accept, edit, reject) and the plots of each error against the control cycle.
 #include <cmath>
 #include <imgui.h>
+#include <imgui_stdlib.h>
 #include <map>
 
 #include "core/units.h"
@@ -40,6 +41,35 @@ void show_json_numbers(const nlohmann::json& j, const std::string& prefix = "") 
 }
 
 }  // namespace
+
+void WorkstationWindow::draw_replay(const assembly::WorkstationState& s) {
+  if (!s.replay) {
+    // The session just run is the one an operator most likely wants to look back at.
+    if (replay_folder_.empty() && s.procedure && !s.procedure->session_dir.empty()) {
+      replay_folder_ = s.procedure->session_dir;
+    }
+    ImGui::SetNextItemWidth(260);
+    ImGui::InputTextWithHint("##replay_folder", "session folder to replay", &replay_folder_);
+    rects_.record_last_item("replay_folder");
+    ImGui::SameLine();
+    if (button("Replay", "replay_open") && !replay_folder_.empty()) ws_.open_replay(replay_folder_);
+    return;
+  }
+  const assembly::ReplayStatus& r = *s.replay;
+  ImGui::TextColored(ImVec4(0.5f, 0.8f, 1, 1), "Replay: frame %d of %d, %s", r.index + 1, r.frames, r.camera.c_str());
+  ImGui::TextWrapped("%s", r.folder.c_str());
+  ImGui::Text("%s / %s, cycle %d, bench time %.2f s", r.procedure.c_str(), r.stage.c_str(), r.step,
+              r.bench_time_s.value_or(0.0));
+  if (r.last_estimate.is_object()) {
+    ImGui::Text("last estimate: %s", r.last_estimate.value("what", std::string()).c_str());
+    show_json_numbers(r.last_estimate.value("errors", nlohmann::json::object()));
+  }
+  if (button("< Prev", "replay_prev")) ws_.replay_step(-1);
+  ImGui::SameLine();
+  if (button("Next >", "replay_next")) ws_.replay_step(+1);
+  ImGui::SameLine();
+  if (button("Close replay", "replay_close")) ws_.close_replay();
+}
 
 void WorkstationWindow::draw_procedure(const assembly::WorkstationState& s) {
   const bool active = s.procedure && !assembly::is_finished(s.procedure->state);
@@ -172,7 +202,7 @@ void WorkstationWindow::draw_plots(const assembly::ProcedureStatus& p) {
     char overlay[64];
     std::snprintf(overlay, sizeof(overlay), "%s: %.4g", k.c_str(), v.back());
     ImGui::PlotLines(("##plot" + k).c_str(), v.data(), static_cast<int>(v.size()), 0, overlay, FLT_MAX, FLT_MAX,
-                     ImVec2(-1, 40));
+                     ImVec2(ImGui::GetContentRegionAvail().x, 44));
   }
 }
 

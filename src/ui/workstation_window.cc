@@ -14,6 +14,7 @@ namespace {
 constexpr float kSideWidth = 430.0f;
 constexpr float kLogHeight = 170.0f;
 constexpr float kStatusHeight = 26.0f;
+constexpr float kReplayHeight = 150.0f;
 constexpr ImGuiWindowFlags kPaneFlags =
     ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings;
 
@@ -173,8 +174,11 @@ void WorkstationWindow::draw_side(const assembly::WorkstationState& s, float x, 
     draw_stages(s);
     ImGui::EndChild();
     ImGui::TextDisabled("Procedure");
-    ImGui::BeginChild("procedure", ImVec2(-1, -1), true);
+    ImGui::BeginChild("procedure", ImVec2(-1, -kReplayHeight), true);
     draw_procedure(s);
+    ImGui::EndChild();
+    ImGui::BeginChild("replay", ImVec2(-1, -1), true);
+    draw_replay(s);
     ImGui::EndChild();
   }
   ImGui::End();

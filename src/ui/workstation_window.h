@@ -37,6 +37,7 @@ class WorkstationWindow {
   void draw_procedure(const assembly::WorkstationState& s);
   void draw_pending(const assembly::ProcedureStatus& p, const assembly::WorkstationState& s);
   void draw_plots(const assembly::ProcedureStatus& p);
+  void draw_replay(const assembly::WorkstationState& s);
   void draw_log(float x, float y, float w, float h);
   void draw_status(const assembly::WorkstationState& s, float x, float y, float w, float h);
   bool button(const char* label, const std::string& id, float width = 0);
@@ -54,6 +55,7 @@ class WorkstationWindow {
   std::string edit_for_why_;
   int procedure_choice_ = 0;
   int log_level_ = 1;  // info
+  std::string replay_folder_;
   std::optional<PixelReadout> readout_;
   std::string jog_camera_, jog_stage_;  // the keyboard jog's view and stage
   std::deque<double> frame_ms_;

@@ -77,6 +77,33 @@ TEST(MotionLayer, EmergencyStopLatchesUntilReset) {
   layer.move_to("x", 0.1);
 }
 
+// An axis whose controller does not answer the stop (a serial port closed mid-move).
+class DeafAxis : public Axis {
+ public:
+  std::string name() const override { return "deaf"; }
+  AxisKind kind() const override { return AxisKind::kTranslation; }
+  void move_to(double) override {}
+  void stop() override { throw Error("axis 'deaf': no reply"); }
+  void emergency_stop() override { throw Error("axis 'deaf': no reply"); }
+  AxisStatus status() const override { return {}; }
+};
+
+TEST(MotionLayer, EmergencyStopStopsTheOtherAxesAndLatchesWhenOneDoesNotAnswer) {
+  auto x = axis("x");
+  MotionLayer layer;
+  layer.add_axis(std::make_shared<DeafAxis>(), {});
+  layer.add_axis(x, {});
+  layer.move_to("x", 0.4);
+  x->advance(0.05);
+  layer.emergency_stop("operator");
+  const double where = x->status().position;
+  x->advance(1.0);
+  EXPECT_DOUBLE_EQ(x->status().position, where) << "x stopped although 'deaf' failed first";
+  ASSERT_TRUE(layer.fault());
+  EXPECT_THAT(*layer.fault(), HasSubstr("emergency stop: operator"));
+  EXPECT_THAT(*layer.fault(), HasSubstr("no reply"));
+}
+
 TEST(MotionLayer, PollLatchesALimitSwitch) {
   auto x = axis("x");
   MotionLayer layer;

@@ -149,6 +149,20 @@ TEST_F(Gui, Peg002InStepModeToTheInsertionAcceptingEachMove) {
     lateral_um = 1000 * e.lateral_mm();
   });
   EXPECT_LT(lateral_um, 10.0);
+
+  // Replay the session just written: its frames step through the views.
+  click("replay_open");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().replay && ws().state().replay->index == 0; }, 30))
+      << ws().state().message;
+  const int frames = ws().state().replay->frames;
+  EXPECT_GT(frames, 3);
+  click("replay_next");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().replay->index == 1; }, 30));
+  EXPECT_FALSE(ws().state().replay->camera.empty());
+  EXPECT_EQ(ws().state().replay->procedure, "peg002");
+  app_->screenshot(artifact("gui_replay.png"));
+  click("replay_close");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().replay; }, 30));
 }
 
 }  // namespace
