@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include "core/error.h"
 #include "core/log_observer.h"
@@ -437,6 +439,12 @@ void Workstation::run_on_worker(const std::function<void(WorkstationBench&)>& fn
 // The worker
 
 void Workstation::worker_main() {
+  // The worker forms images and steps procedures as fast as it can; the UI thread must keep its
+  // frame time whatever the load. Below-normal priority for this thread and the threads it starts
+  // (OpenCV's pool, llvmpipe's rasterisers for its context inherit it); Linux nice is per thread.
+  if (setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10) != 0) {
+    LOUPE_LOG(kDebug, "workstation: could not lower the worker's priority");
+  }
   open_bench();
   while (true) {
     {

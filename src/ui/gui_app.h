@@ -18,7 +18,10 @@ struct GuiOptions {
   assembly::WorkstationOptions workstation;
   int width = 1600, height = 1000;
   bool visible = true;
-  double max_fps = 60.0;  // the UI thread sleeps the rest of each frame
+  // The UI thread sleeps the rest of each frame. On llvmpipe a frame of this window costs about
+  // 20 ms of Mesa's rasteriser and the X server (bench/gui_frame_bench.cc): 30 Hz leaves the
+  // other core to the worker that forms the camera images.
+  double max_fps = 30.0;
 };
 
 // Throws loupe::Error naming DISPLAY and xvfb-run when there is no display to open a window on.

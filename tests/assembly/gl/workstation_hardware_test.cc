@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "assembly/workstation.h"
+#include "assembly/eventually.h"
 #include "hw/shot_simulator.h"
 
 namespace loupe::assembly {
@@ -20,15 +21,7 @@ using ::testing::Contains;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-template <typename F>
-bool eventually(F done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return done();
-}
+using loupe::testing::eventually;
 
 // Paper 002's scene with a carrier of one SHOT axis and CCD-3 on the fake camera.
 std::filesystem::path hardware_bench_file(const std::filesystem::path& dir, const std::string& port) {

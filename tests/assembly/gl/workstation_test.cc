@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "assembly/eventually.h"
 #include "assembly/session_replay.h"
 
 namespace loupe::assembly {
@@ -21,16 +22,7 @@ std::filesystem::path source_dir() {
   return s ? std::filesystem::path(s) : std::filesystem::path();
 }
 
-// Polls `done` for up to timeout_s.
-template <typename F>
-bool eventually(F done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return done();
-}
+using loupe::testing::eventually;
 
 const AxisState& axis(const WorkstationState& s, const std::string& name) {
   for (const auto& a : s.axes) {
