@@ -12,6 +12,7 @@
 #include "assembly/view_jog.h"
 #include "render/egl_context.h"
 #include "tracking/line_extractor.h"
+#include "tracking/silhouette_shift.h"
 
 namespace loupe::assembly {
 namespace {
@@ -192,13 +193,13 @@ void Workstation::jog_in_view(const std::string& camera, const std::string& stag
 
 void Workstation::measure(const std::string& camera, const Eigen::Vector2d& pixel, bool second) {
   enqueue([this, camera, pixel, second] {
-    const Scene scene = bench_->overlay_scene();
+    const Scene scene = shown_scene();
     if (!ray_caster_) {
       ray_caster_ = std::make_unique<tracking::RayCaster>(scene);
     } else {
       ray_caster_->update_from(scene);
     }
-    const OverlayCamera oc = bench_->overlay_camera(camera);
+    const OverlayCamera oc = bench_->overlay_camera(camera, bench_->overlay_scene());
     const tracking::RayHit hit = ray_caster_->cast_pixel(oc.camera, pixel);
     PointMeasurement p;
     p.camera = camera;
@@ -299,6 +300,113 @@ void Workstation::show_replay_frame(int index) {
   s.step = frame.context.step;
   s.bench_time_s = frame.bench_time_s;
   s.last_estimate = estimate;
+}
+
+void Workstation::set_tracking(bool on) {
+  tracking_ = on;
+  enqueue([this, on] {
+    if (!on) corrections_.clear();
+    std::lock_guard lock(mutex_);
+    state_.tracking = on;
+    if (!on) state_.track.clear();
+  });
+}
+
+Scene Workstation::shown_scene() const {
+  Scene scene = shown_positions_ ? bench_->overlay_scene_at(*shown_positions_) : bench_->overlay_scene();
+  for (const auto& [model, correction] : corrections_) {
+    // The models on the tracked model's stage move with it (paper 002's block with the rod).
+    std::vector<std::string> together{model};
+    for (const auto& stage : bench_->config().stages) {
+      const auto& carried = stage.carries_models;
+      if (std::find(carried.begin(), carried.end(), model) != carried.end()) together = carried;
+    }
+    for (auto& sm : scene.models) {
+      if (std::find(together.begin(), together.end(), sm.name) != together.end()) {
+        sm.world_from_model = correction * sm.world_from_model;
+      }
+    }
+  }
+  return scene;
+}
+
+std::optional<Eigen::Vector3d> Workstation::coarse_translation(const Scene& scene, const std::string& camera,
+                                                              const TrackedPart& part, const cv::Mat& image) {
+  Scene alone = scene;
+  for (auto& sm : alone.models) sm.visible = sm.name == part.model;
+  const Camera& cam = alone.camera(camera);
+  RenderRequest req;
+  req.color = false;
+  req.edges = true;
+  const RenderResult r = overlay_renderer_->render(alone, cam, req);
+  const auto shift = tracking::find_silhouette_shift(image, r.edges);
+  if (!shift) return std::nullopt;
+  // The translation, within the registration's degrees of freedom, that moves the model's origin
+  // by the shift in the image (numeric derivatives of the projection).
+  const Eigen::Vector3d p = alone.model(part.model).world_from_model.translation();
+  const Eigen::Vector2d p0 = cam.project(p);
+  Eigen::Matrix<double, 2, 3> j = Eigen::Matrix<double, 2, 3>::Zero();
+  for (int k = 0; k < 3; ++k) {
+    if (part.options.servo.dof[k]) j.col(k) = (cam.project(p + 1e-3 * Eigen::Vector3d::Unit(k)) - p0) / 1e-3;
+  }
+  const Eigen::Vector3d dt = j.completeOrthogonalDecomposition().solve(shift->shift_px);
+  if (!dt.allFinite()) return std::nullopt;
+  LOUPE_LOG(kInfo, "track: " << part.model << " found " << shift->shift_px.norm() << " px from the overlay in "
+                             << camera << " (score " << shift->score << ")");
+  return dt;
+}
+
+void Workstation::track(const std::string& camera, const cv::Mat& image) {
+  for (const TrackedPart& part : bench_->tracked_parts()) {
+    if (part.camera != camera) continue;
+    const auto t0 = std::chrono::steady_clock::now();
+    const Scene scene = shown_scene();
+    const Scene nominal = bench_->overlay_scene();
+    // The overlay's camera (calibrated where the set has it) is the one registered through.
+    Scene with_camera = scene;
+    for (auto& c : with_camera.cameras) {
+      if (c.name == camera) c = bench_->overlay_camera(camera, nominal).camera;
+    }
+    TrackStatus st;
+    {
+      std::lock_guard lock(mutex_);
+      st = state_.track[camera];
+    }
+    st.model = part.model;
+    ++st.frames;
+    try {
+      // The first frame (or after a lost one): a coarse search of the model's edges in the image
+      // first, since the uncalibrated camera may put it beyond the servo's contour search.
+      if (!corrections_.count(part.model) || st.lost) {
+        if (const auto dt = coarse_translation(with_camera, camera, part, image)) {
+          const Eigen::Isometry3d shift{Eigen::Translation3d(*dt)};
+          corrections_[part.model] = shift * (corrections_.count(part.model) ? corrections_[part.model]
+                                                                             : Eigen::Isometry3d::Identity());
+          for (auto& sm : with_camera.models) {
+            if (sm.name == part.model) sm.world_from_model = shift * sm.world_from_model;
+          }
+        }
+      }
+      const tracking::RegistrationResult r =
+          tracking::register_scene_model(with_camera, camera, part.model, image, nullptr, part.options);
+      st.lost = r.lost;
+      st.lost_reason = r.lost_reason;
+      st.e_av_px = r.e_av_px;
+      st.iterations = r.iterations;
+      if (!r.lost) {
+        corrections_[part.model] = r.world_from_model * nominal.model(part.model).world_from_model.inverse();
+      } else {
+        ++st.lost_frames;
+      }
+    } catch (const std::exception& e) {
+      st.lost = true;
+      st.lost_reason = e.what();
+      ++st.lost_frames;
+    }
+    st.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    std::lock_guard lock(mutex_);
+    state_.track[camera] = st;
+  }
 }
 
 void Workstation::stop_axes() {
@@ -413,6 +521,12 @@ bool Workstation::accept_move(const std::optional<AxisTargets>& edited) {
 }
 
 bool Workstation::reject_move(const std::string& reason) { return gate_.reject(reason); }
+
+Scene Workstation::overlay_scene() {
+  Scene scene;
+  run_on_worker([&](WorkstationBench&) { scene = shown_scene(); });
+  return scene;
+}
 
 void Workstation::run_on_worker(const std::function<void(WorkstationBench&)>& fn) {
   std::mutex m;
@@ -643,7 +757,9 @@ void Workstation::grab_next_camera() {
   try {
     hw::Frame frame = bench_->bench().camera(cam).grab();
     if (frame.image.empty()) throw Error("camera '" + cam + "' delivered an empty frame");
-    publish_frame(cam, tracking::to_grey8(frame.image, "camera '" + cam + "'"), frame.frame_id);
+    const cv::Mat grey = tracking::to_grey8(frame.image, "camera '" + cam + "'");
+    if (tracking_ && !procedure_active_) track(cam, grey);
+    publish_frame(cam, grey, frame.frame_id);
   } catch (const std::exception& e) {
     std::lock_guard lock(mutex_);
     CameraFeedState& f = feeds_[cam];
@@ -721,8 +837,10 @@ ViewImage Workstation::make_view(const std::string& camera, const cv::Mat& image
   v.mode = mode;
   if (mode == OverlayMode::kOff) return v;
   try {
-    const Scene scene = shown_positions_ ? bench_->overlay_scene_at(*shown_positions_) : bench_->overlay_scene();
-    const OverlayCamera oc = bench_->overlay_camera(camera, scene);
+    const Scene scene = shown_scene();
+    // The camera as the bench's kinematics put it (a tracked part's correction moves parts only).
+    const OverlayCamera oc = bench_->overlay_camera(
+        camera, shown_positions_ ? bench_->overlay_scene_at(*shown_positions_) : bench_->overlay_scene());
     const Camera in_view = camera_in_view(oc.camera, v.window);
     RenderRequest req;
     req.color = mode == OverlayMode::kShaded;

@@ -104,6 +104,17 @@ struct PointMeasurement {
   Eigen::Vector3d world_mm{0, 0, 0}, model_mm{0, 0, 0};
 };
 
+// The live registration of a part in one camera (Track).
+struct TrackStatus {
+  std::string model;
+  int frames = 0, lost_frames = 0;
+  bool lost = false;
+  std::string lost_reason;
+  double e_av_px = 0.0;
+  int iterations = 0;
+  double ms = 0.0;  // the last registration's time on the worker
+};
+
 // A recorded session shown in the views, one saved frame at a time.
 struct ReplayStatus {
   std::string folder;
@@ -130,6 +141,8 @@ struct WorkstationState {
   std::optional<double> bench_clock_s;
   std::string calibration_file;
   std::optional<ReplayStatus> replay;
+  bool tracking = false;
+  std::map<std::string, TrackStatus> track;  // by camera, while Track is on
   // The last click (first) and shift-click (second) measurements.
   std::optional<PointMeasurement> first_point, second_point;
 };
@@ -166,6 +179,10 @@ class Workstation {
   void set_overlay_mode(OverlayMode mode);
   OverlayMode overlay_mode() const { return overlay_mode_; }
   void set_live(bool live) { live_ = live; }
+  // Track: the registration servo on each new live frame of the cameras that see a tracked part
+  // (WorkstationBench::tracked_parts); the overlay follows the registered pose, moved on by the
+  // stages' nominal travel since. Off: the nominal pose again.
+  void set_tracking(bool on);
 
   // Stage commands, carried out by the worker through the motion layer. A refusal (limits, a
   // latched fault, a running procedure) is logged and becomes state().message.
@@ -202,6 +219,10 @@ class Workstation {
   void open_replay(const std::filesystem::path& folder);
   void replay_step(int delta);  // to the next (+1) or an earlier (-1) frame
   void close_replay();
+
+  // The scene the overlay draws now (tracked parts where they were registered); waits for the
+  // worker (for tests and tools).
+  Scene overlay_scene();
 
   // Runs `fn` on the worker with the bench (for tests and tools); waits for it. Throws what fn
   // throws, or loupe::Error when the bench is not open.
@@ -243,7 +264,15 @@ class Workstation {
   struct Replay;
   std::unique_ptr<Replay> replay_;
   void show_replay_frame(int index);
-  std::optional<std::map<std::string, double>> shown_positions_;  // replay: the recorded targets  // the overlay's scene, built at the first click
+  std::optional<std::map<std::string, double>> shown_positions_;  // replay: the recorded targets
+  // Track: per tracked model, the world-frame correction registered * nominal^-1, applied to it
+  // and to the models on its stage.
+  std::map<std::string, Eigen::Isometry3d> corrections_;
+  Scene shown_scene() const;  // what the overlay draws and the clicks measure
+  void track(const std::string& camera, const cv::Mat& image);
+  std::optional<Eigen::Vector3d> coarse_translation(const Scene& scene, const std::string& camera,
+                                                    const TrackedPart& part, const cv::Mat& image);
+  std::atomic<bool> tracking_{false};  // the overlay's scene, built at the first click
 
   // Shared.
   mutable std::mutex mutex_;

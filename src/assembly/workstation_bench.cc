@@ -50,6 +50,9 @@ class Peg002SimulatedBench : public WorkstationBench {
                                              options_.procedure);
   }
   std::optional<double> clock_s() const override { return trial_->bench().world().clock().now_s(); }
+  std::vector<TrackedPart> tracked_parts() const override {
+    return {{options_.procedure.ccd3, options_.procedure.rod, options_.procedure.registration}};
+  }
 
  private:
   std::unique_ptr<Peg002Trial> trial_;
@@ -111,6 +114,11 @@ class HardwareWorkstationBench : public WorkstationBench {
   const hw::BenchConfig& config() const override { return config_; }
   std::string paper_procedure() const override { return paper_; }
   std::vector<std::string> procedures() const override { return {paper_}; }
+  std::vector<TrackedPart> tracked_parts() const override {
+    if (paper_ != "peg002") return {};
+    const Peg002Options o;
+    return {{o.ccd3, o.rod, o.registration}};
+  }
   std::unique_ptr<Procedure> make_procedure(const std::string& name, Session* session) override {
     if (name != paper_) throw Error("this bench has no procedure '" + name + "' (it has: " + paper_ + ")");
     if (!calibration_) {

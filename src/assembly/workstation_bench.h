@@ -19,6 +19,7 @@
 #include "hw/bench_config.h"
 #include "render/gl_context.h"
 #include "render/scene.h"
+#include "tracking/registration_scene.h"
 
 namespace loupe::assembly {
 
@@ -30,6 +31,12 @@ struct WorkstationBenchOptions {
   double um_per_px = 3.0;                  // paper 002's CCD-3 (its zoom)
   std::string procedure;  // "align000" | "peg002" | "": by the bench's cameras
   void check() const;     // throws loupe::Error naming the bad option
+};
+
+// A part the live registration (Track) follows in a camera: paper 002's rod in CCD-3.
+struct TrackedPart {
+  std::string camera, model;
+  tracking::SceneRegistrationOptions options;
 };
 
 // How the overlay's camera is known.
@@ -53,6 +60,8 @@ class WorkstationBench {
   virtual std::unique_ptr<Procedure> make_procedure(const std::string& name, Session* session) = 0;
   // Told when a procedure made here finished (a Jacobian run's result serves align000 next).
   virtual void finished(Procedure& procedure) { (void)procedure; }
+  // What Track registers on each live frame (none: the bench offers no live registration).
+  virtual std::vector<TrackedPart> tracked_parts() const { return {}; }
   // The bench's clock for session records, when it has one.
   virtual std::optional<double> clock_s() const { return std::nullopt; }
 

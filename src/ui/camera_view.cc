@@ -35,6 +35,20 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, ViewText
     ImGui::TextColored(ImVec4(1.0f, 0.7f, 0.2f, 1), "uncalibrated");
   }
   if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", feed.calibration_note.c_str());
+  // The live registration of this camera's tracked part.
+  {
+    const assembly::WorkstationState st = ws.state();
+    const auto it = st.track.find(camera_);
+    if (st.tracking && it != st.track.end()) {
+      const assembly::TrackStatus& t = it->second;
+      if (t.lost) {
+        ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "track of %s LOST: %s", t.model.c_str(), t.lost_reason.c_str());
+      } else {
+        ImGui::TextColored(ImVec4(0.4f, 0.9f, 1, 1), "track %s: e_av %.2f px, %d it, %.0f ms (%d frames, %d lost)",
+                           t.model.c_str(), t.e_av_px, t.iterations, t.ms, t.frames, t.lost_frames);
+      }
+    }
+  }
   if (!feed.error.empty()) {
     ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "no frames for %.1f s: %s", ws.now_s() - feed.error_since_s,
                        feed.error.c_str());

@@ -65,6 +65,7 @@ void WorkstationWindow::draw(float width, float height) {
     if (ImGui::IsKeyPressed(GLFW_KEY_E, false)) ws_.set_overlay_mode(assembly::OverlayMode::kEdges);
     if (ImGui::IsKeyPressed(GLFW_KEY_S, false)) ws_.set_overlay_mode(assembly::OverlayMode::kShaded);
     if (ImGui::IsKeyPressed(GLFW_KEY_O, false)) ws_.set_overlay_mode(assembly::OverlayMode::kOff);
+    if (ImGui::IsKeyPressed(GLFW_KEY_T, false)) ws_.set_tracking(!s.tracking);
   }
   // Keyboard jog in the chosen camera's image: arrows move what it shows left, right, up, down;
   // PgUp / PgDn along its optical axis (towards / away). Ctrl: 1 um, plain: 10 um, Shift: 100 um.
@@ -111,6 +112,10 @@ void WorkstationWindow::draw_views(const assembly::WorkstationState& s, float x,
   ImGui::SetNextItemWidth(130);
   if (ImGui::Combo("overlay", &mode, modes, 3)) ws_.set_overlay_mode(static_cast<assembly::OverlayMode>(mode));
   rects_.record_last_item("overlay_mode");
+  ImGui::SameLine();
+  bool tracking = s.tracking;
+  if (ImGui::Checkbox("Track (T)", &tracking)) ws_.set_tracking(tracking);
+  rects_.record_last_item("track");
   if (readout_) {
     ImGui::SameLine();
     if (readout_->grey >= 0) {

@@ -13,6 +13,7 @@
 
 #include "assembly/eventually.h"
 #include "assembly/session_replay.h"
+#include "hw/simulated_bench.h"
 
 namespace loupe::assembly {
 namespace {
@@ -192,6 +193,50 @@ TEST_F(WorkstationOnPeg002Bench, ClickMeasuresTheModelPointAndKeyboardJogFollows
   }
   EXPECT_NEAR(moved.norm(), 0.01, 1e-6);
   EXPECT_GT(moved.normalized().dot(cam_x), 0.99);
+}
+
+// The mean distance (px) between where the overlay puts the rod's feature points in CCD-3 (the
+// overlay's scene through the overlay's camera) and where the true camera sees the true ones.
+double overlay_error_px(Workstation& ws) {
+  const Scene shown = ws.overlay_scene();
+  double sum = 0;
+  int n = 0;
+  ws.run_on_worker([&](WorkstationBench& b) {
+    const auto& sim = dynamic_cast<const hw::SimulatedBench&>(b.bench());
+    const Scene truth = sim.world().true_scene();
+    const Camera true_cam = sim.world().true_camera("CCD-3");
+    const Camera cam = b.overlay_camera("CCD-3").camera;
+    for (const char* d : {"hole_centre", "edge_point_1", "edge_point_2"}) {
+      const Eigen::Vector3d p = shown.model("rod").world_from_model * shown.model("rod").model->datum(d).point;
+      const Eigen::Vector3d q = truth.model("rod").world_from_model * truth.model("rod").model->datum(d).point;
+      sum += (cam.project(p) - true_cam.project(q)).norm();
+      ++n;
+    }
+  });
+  return sum / n;
+}
+
+TEST_F(WorkstationOnPeg002Bench, TrackRegistersTheRodAndTheOverlayFollowsIt) {
+  ASSERT_TRUE(eventually([&] { return ws_->feed("CCD-3").view != nullptr; }, 60));
+  const double nominal_px = overlay_error_px(*ws_);
+  ws_->set_tracking(true);
+  ASSERT_TRUE(eventually([&] {
+    const auto s = ws_->state();
+    const auto it = s.track.find("CCD-3");
+    return it != s.track.end() && it->second.frames >= 3;
+  }, 60));
+  const TrackStatus t = ws_->state().track.at("CCD-3");
+  EXPECT_EQ(t.model, "rod");
+  EXPECT_FALSE(t.lost) << t.lost_reason;
+  const double tracked_px = overlay_error_px(*ws_);
+  std::printf("overlay of the rod's features in CCD-3 against the truth: nominal %.2f px, tracked %.2f px "
+              "(e_av %.2f px, %d iterations, %.0f ms)\n", nominal_px, tracked_px, t.e_av_px, t.iterations, t.ms);
+  // Issue 13: after registration the overlay lies within 1 px of the truth (the uncalibrated
+  // nominal camera puts it 80 px off on this bench; the coarse edge search bridges that).
+  EXPECT_LT(tracked_px, 1.0);
+  EXPECT_LT(tracked_px, nominal_px);
+  ws_->set_tracking(false);
+  EXPECT_NEAR(overlay_error_px(*ws_), nominal_px, 1e-9) << "Track off: the nominal pose again";
 }
 
 }  // namespace
