@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/log_observer.h"
+#include "assembly/report_data.h"
 #include "assembly/session_replay.h"
 #include "assembly/view_jog.h"
 #include "render/egl_context.h"
@@ -686,12 +687,38 @@ void Workstation::finish_procedure() {
   publish_procedure();
   procedure_active_ = false;
   if (session_) {
+    const std::filesystem::path dir = session_->folder();
     session_->close();
     session_.reset();
+    write_report(dir, *procedure_);
   }
   procedure_.reset();
   // Another procedure may run next: the gate forgets this one's cancellation.
   gate_.rearm();
+}
+
+void Workstation::write_report(const std::filesystem::path& session_dir, const Procedure& p) {
+  // The report `loupe run` writes, from the session just closed: the steps per stage, the
+  // estimates plotted against the cycle with the truth beside them where the bench has one.
+  try {
+    const SessionLog log = read_session(session_dir);
+    RunReport report;
+    report.title = "loupe gui: " + p.name();
+    ProcedureSummary summary;
+    summary.procedure = p.name();
+    summary.success = p.state() == ProcedureState::kSucceeded;
+    summary.reason = p.reason();
+    summary.stage_steps = stage_steps_from_session(log, p.name());
+    summary.extra["session"] = session_dir.string();
+    report.procedures.push_back(summary);
+    report.plots = stage_plots_from_session(log, p.name());
+    report.notes.push_back("Run from the operator's window on '" + state().bench_name + "'.");
+    write_run_report(session_dir, report);
+    std::lock_guard lock(mutex_);
+    if (state_.procedure) state_.procedure->report = (session_dir / "report.html").string();
+  } catch (const std::exception& e) {
+    LOUPE_LOG(kWarn, "workstation: the report of " << session_dir.string() << " could not be written: " << e.what());
+  }
 }
 
 void Workstation::publish_procedure() {

@@ -92,6 +92,7 @@ struct ProcedureStatus {
   bool abort_requested = false;
   bool paused = false;  // between cycles, at the operator's request
   std::string session_dir;
+  std::string report;  // report.html in the session folder, once the procedure finished
 };
 
 // A point measured by clicking a view: the ray of the pixel through the overlay's camera cast
@@ -237,6 +238,7 @@ class Workstation {
   void refuse(const std::string& message);
   void step_procedure();
   void finish_procedure();
+  void write_report(const std::filesystem::path& session_dir, const Procedure& procedure);
   void grab_next_camera();
   void publish_frame(const std::string& camera, const cv::Mat& image, std::uint64_t frame_id);
   // Re-makes the views whose window or overlay mode changed from the kept frames.

@@ -2,6 +2,8 @@
 
 #include <imgui.h>
 
+#include <cmath>
+
 namespace loupe::ui {
 
 void InputDriver::click(const std::string& widget_id) {
@@ -39,7 +41,9 @@ void InputDriver::apply(ImGuiIO& io, const WidgetRects& rects) {
   if (actions_.empty()) return;
   Action& a = actions_.front();
   // Where a click goes: its widget's centre in the last frame (a widget may appear a frame late).
-  if (a.kind == Action::Kind::kClick && !a.widget.empty() && a.phase == 0) {
+  // The press waits until the widget was drawn where the mouse already is: a layout that changed
+  // between two frames would otherwise put the press on whatever took its place.
+  if (a.kind == Action::Kind::kClick && !a.widget.empty() && a.phase <= 1) {
     const auto r = rects.find(a.widget);
     if (!r) {
       if (++a.waited > 30) {
@@ -47,8 +51,10 @@ void InputDriver::apply(ImGuiIO& io, const WidgetRects& rects) {
         actions_.pop_front();
       }
       io.MousePos = ImVec2(last_x_, last_y_);
+      a.phase = 0;
       return;
     }
+    if (a.phase == 1 && (std::abs(r->cx() - a.x) > 0.5f || std::abs(r->cy() - a.y) > 0.5f)) a.phase = 0;
     a.x = r->cx();
     a.y = r->cy();
   }

@@ -81,6 +81,14 @@ void WorkstationWindow::draw_procedure(const assembly::WorkstationState& s) {
     ImGui::Combo("##procedure", &procedure_choice_, names.data(), static_cast<int>(names.size()));
     rects_.record_last_item("procedure_choice");
   }
+  // After a procedure succeeds the next one in the bench's order is chosen (paper 000: the
+  // Jacobian calibration, then align000).
+  if (s.procedure && s.procedure->state == assembly::ProcedureState::kSucceeded && advanced_after_ != s.procedure->session_dir + s.procedure->name) {
+    advanced_after_ = s.procedure->session_dir + s.procedure->name;
+    for (std::size_t i = 0; i + 1 < s.procedures.size(); ++i) {
+      if (s.procedures[i] == s.procedure->name) procedure_choice_ = static_cast<int>(i + 1);
+    }
+  }
   const std::string chosen = s.procedures.empty() ? "" : s.procedures[procedure_choice_];
   if (!active) {
     ImGui::SameLine();
@@ -116,6 +124,7 @@ void WorkstationWindow::draw_procedure(const assembly::WorkstationState& s) {
   ImGui::TextColored(colour, "%s: %s, %d cycles%s", p.name.c_str(), assembly::to_string(p.state), p.steps,
                      p.step_mode ? " (step mode)" : "");
   if (!p.reason.empty()) ImGui::TextWrapped("reason: %s", p.reason.c_str());
+  if (!p.report.empty()) ImGui::TextWrapped("report: %s", p.report.c_str());
   draw_pending(p, s);
   if (!p.last_estimate.is_null()) {
     ImGui::Text("Estimate (cycle %d, %s):", p.last_estimate.value("step", 0),

@@ -54,6 +54,7 @@ class WorkstationWindow {
   int edit_for_step_ = -1;
   std::string edit_for_why_;
   int procedure_choice_ = 0;
+  std::string advanced_after_;  // the finished run the choice last moved on from
   int log_level_ = 1;  // info
   std::string replay_folder_;
   std::optional<PixelReadout> readout_;

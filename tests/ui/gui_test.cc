@@ -13,6 +13,7 @@
 #include <GLFW/glfw3.h>
 
 #include "hw/simulated_bench.h"
+#include "assembly/alignment_truth.h"
 #include "assembly/peg002_procedure.h"
 
 namespace loupe::ui {
@@ -44,12 +45,13 @@ double target_of(const assembly::WorkstationState& s, const std::string& name) {
 
 class Gui : public ::testing::Test {
  protected:
+  virtual std::string bench_file() const { return "paper002.json"; }
   void SetUp() override {
     if (std::getenv("DISPLAY") == nullptr) GTEST_SKIP() << "no display (run under xvfb-run)";
     out_ = std::filesystem::temp_directory_path() / "loupe_gui_test";
     std::filesystem::remove_all(out_);
     GuiOptions o;
-    o.workstation.bench.bench_file = source_dir() / "assets/benches/paper002.json";
+    o.workstation.bench.bench_file = source_dir() / "assets/benches" / bench_file();
     o.workstation.out_dir = out_;
     o.width = 1500;
     o.height = 950;
@@ -71,6 +73,22 @@ class Gui : public ::testing::Test {
   std::filesystem::path out_;
   std::unique_ptr<GuiApp> app_;
 };
+
+// Accepts every move the procedure proposes until it finishes; returns how many were accepted.
+int accept_until_finished(GuiApp& app, double timeout_s, const std::filesystem::path& first_shot = {}) {
+  int accepted = 0;
+  app.run_until([&] {
+    const auto s = app.workstation().state();
+    if (!s.procedure) return false;
+    if (s.procedure->pending && app.driver().idle()) {
+      if (accepted == 0 && !first_shot.empty()) app.screenshot(first_shot);
+      app.driver().click("move_accept");
+      ++accepted;
+    }
+    return assembly::is_finished(s.procedure->state);
+  }, timeout_s);
+  return accepted;
+}
 
 TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
   // Every camera's view shows a frame.
@@ -124,18 +142,8 @@ TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
 
 TEST_F(Gui, Peg002InStepModeToTheInsertionAcceptingEachMove) {
   click("proc_step");
-  int accepted = 0;
-  const bool finished = app_->run_until([&] {
-    const auto s = ws().state();
-    if (!s.procedure) return false;
-    if (s.procedure->pending && app_->driver().idle()) {
-      if (accepted == 0) app_->screenshot(artifact("gui_step_pending.png"));
-      app_->driver().click("move_accept");
-      ++accepted;
-    }
-    return assembly::is_finished(s.procedure->state);
-  }, 400);
-  ASSERT_TRUE(finished) << "peg002 did not finish";
+  const int accepted = accept_until_finished(*app_, 400, artifact("gui_step_pending.png"));
+  ASSERT_TRUE(assembly::is_finished(ws().state().procedure->state)) << "peg002 did not finish";
   app_->screenshot(artifact("gui_peg002_done.png"));
   const auto s = ws().state();
   EXPECT_EQ(s.procedure->state, assembly::ProcedureState::kSucceeded) << s.procedure->reason;
@@ -163,6 +171,38 @@ TEST_F(Gui, Peg002InStepModeToTheInsertionAcceptingEachMove) {
   app_->screenshot(artifact("gui_replay.png"));
   click("replay_close");
   ASSERT_TRUE(app_->run_until([&] { return !ws().state().replay; }, 30));
+}
+
+class GuiOnPaper000Bench : public Gui {
+ protected:
+  std::string bench_file() const override { return "paper000.json"; }
+};
+
+// Paper 000 from the window: the Jacobian calibration in Run mode, then align000 in Step mode to
+// the insertion, each move accepted, against the truth.
+TEST_F(GuiOnPaper000Bench, JacobiansThenAlign000InStepModeToTheInsertion) {
+  click("proc_run");
+  ASSERT_TRUE(app_->run_until([&] {
+    const auto s = ws().state();
+    return s.procedure && assembly::is_finished(s.procedure->state);
+  }, 400));
+  ASSERT_EQ(ws().state().procedure->state, assembly::ProcedureState::kSucceeded) << ws().state().procedure->reason;
+  EXPECT_EQ(ws().state().procedure->name, "jacobian calibration");
+  click("proc_step");  // the choice moved on to align000
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().procedure && ws().state().procedure->name == "align000"; }, 30));
+  const int accepted = accept_until_finished(*app_, 500);
+  app_->screenshot(artifact("gui_align000_done.png"));
+  const auto s = ws().state();
+  ASSERT_TRUE(assembly::is_finished(s.procedure->state));
+  EXPECT_EQ(s.procedure->state, assembly::ProcedureState::kSucceeded) << s.procedure->reason;
+  EXPECT_GT(accepted, 5);
+  // Against the truth: inserted without contact (the bench checks it), B's axis along A's.
+  ws().run_on_worker([&](assembly::WorkstationBench& b) {
+    const auto& sim = dynamic_cast<const hw::SimulatedBench&>(b.bench());
+    const assembly::AlignmentError e = assembly::alignment_error(sim.world().true_scene());
+    EXPECT_LT(e.orientation_error_deg(), 0.2);
+    EXPECT_FALSE(sim.world().contact()) << *sim.world().contact();
+  });
 }
 
 }  // namespace

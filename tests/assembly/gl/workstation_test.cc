@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "assembly/eventually.h"
@@ -30,6 +31,38 @@ const AxisState& axis(const WorkstationState& s, const std::string& name) {
     if (a.name == name) return a;
   }
   throw Error("no axis " + name);
+}
+
+TEST(Workstation, ABenchFileWithErrorsIsShownAndRefusesCommands) {
+  const auto dir = std::filesystem::temp_directory_path() / "loupe_workstation_bad_bench";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "bench.json") << "{\"name\": \"broken\", \"stages\": 3}";
+  WorkstationOptions o;
+  o.bench.bench_file = dir / "bench.json";
+  Workstation ws(o);
+  ASSERT_TRUE(eventually([&] { return !ws.state().error.empty(); }, 30));
+  EXPECT_FALSE(ws.state().ready);
+  EXPECT_NE(ws.state().error.find("bench.json"), std::string::npos) << ws.state().error;
+  const std::uint64_t done = ws.state().commands_done;
+  ws.jog("cx", 0.01);
+  ASSERT_TRUE(eventually([&] { return ws.state().commands_done > done; }, 10));
+  EXPECT_NE(ws.state().message.find("not open"), std::string::npos) << ws.state().message;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Workstation, Align000WithoutJacobiansIsRefusedWithTheReason) {
+  WorkstationOptions o;
+  o.bench.bench_file = source_dir() / "assets/benches/paper000.json";
+  o.live = false;
+  Workstation ws(o);
+  ASSERT_TRUE(eventually([&] { return ws.state().ready || !ws.state().error.empty(); }, 60));
+  ASSERT_TRUE(ws.state().ready) << ws.state().error;
+  EXPECT_EQ(ws.state().procedures, (std::vector<std::string>{"jacobian calibration", "align000"}));
+  const std::uint64_t done = ws.state().commands_done;
+  ws.start_procedure("align000", true);
+  ASSERT_TRUE(eventually([&] { return ws.state().commands_done > done; }, 10));
+  EXPECT_NE(ws.state().message.find("image Jacobians"), std::string::npos) << ws.state().message;
+  EXPECT_FALSE(ws.state().procedure);
 }
 
 class WorkstationOnPeg002Bench : public ::testing::Test {
@@ -237,6 +270,40 @@ TEST_F(WorkstationOnPeg002Bench, TrackRegistersTheRodAndTheOverlayFollowsIt) {
   EXPECT_LT(tracked_px, nominal_px);
   ws_->set_tracking(false);
   EXPECT_NEAR(overlay_error_px(*ws_), nominal_px, 1e-9) << "Track off: the nominal pose again";
+}
+
+TEST_F(WorkstationOnPeg002Bench, ACameraThatStopsDeliveringIsShownWithSinceWhen) {
+  ASSERT_TRUE(eventually([&] { return ws_->feed("CCD-1").view != nullptr; }, 60));
+  ws_->run_on_worker([](WorkstationBench& b) {
+    dynamic_cast<hw::SimulatedBench&>(b.bench()).faults().drop_frames("CCD-1", 1000000);
+  });
+  ASSERT_TRUE(eventually([&] { return !ws_->feed("CCD-1").error.empty(); }, 30));
+  const CameraFeedState f = ws_->feed("CCD-1");
+  EXPECT_NE(f.error.find("frame lost"), std::string::npos) << f.error;
+  EXPECT_GT(f.error_since_s, 0.0);
+  EXPECT_NE(f.view, nullptr) << "the last good frame stays in view";
+  // The other cameras go on.
+  const std::uint64_t id = ws_->feed("CCD-2").view->frame_id;
+  EXPECT_TRUE(eventually([&] { return ws_->feed("CCD-2").view->frame_id > id; }, 30));
+}
+
+TEST_F(WorkstationOnPeg002Bench, AStageFaultMidProcedureStopsItWithTheReasonAndAReport) {
+  // The jaws jam: peg002's first move (opening them) never arrives.
+  ws_->run_on_worker([](WorkstationBench& b) { dynamic_cast<hw::SimulatedBench&>(b.bench()).faults().stall_axis("jaws"); });
+  ws_->start_procedure("peg002", false);
+  ASSERT_TRUE(eventually([&] {
+    const auto s = ws_->state();
+    return s.procedure && is_finished(s.procedure->state) && !s.procedure->report.empty();
+  }, 120));
+  const WorkstationState s = ws_->state();
+  EXPECT_EQ(s.procedure->state, ProcedureState::kFailed);
+  EXPECT_NE(s.procedure->reason.find("did not reach its target"), std::string::npos) << s.procedure->reason;
+  EXPECT_TRUE(std::filesystem::exists(s.procedure->report));
+  for (const auto& a : s.axes) EXPECT_FALSE(a.status.moving && a.name != "jaws") << a.name << " still moving";
+  // The window shows why in its log.
+  bool logged = false;
+  for (const auto& line : ws_->log_lines()) logged = logged || line.text.find("did not reach") != std::string::npos;
+  EXPECT_TRUE(logged);
 }
 
 }  // namespace
