@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "app/commands.h"
+#include "app/run_hardware.h"
 #include "assembly/align000_trial.h"
 #include "assembly/peg002_trial.h"
 #include "assembly/report_data.h"
@@ -33,6 +34,8 @@ struct RunArgs {
   std::filesystem::path bench;
   std::string controller = "fast";
   double um_per_px = 3.0;  // peg002: CCD-3's resolution
+  std::filesystem::path calibration;  // a hardware bench's calibration set
+  bool simulate = false;
 };
 
 std::string fixed(double v, int digits) {
@@ -214,6 +217,16 @@ assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& b
 }
 
 void run(const RunArgs& a) {
+  // A bench file with a hardware section runs on the real drivers (unless --simulate).
+  if (!a.bench.empty() && !a.simulate && hw::load_bench_config(a.bench).hardware) {
+    assembly::WorkstationBenchOptions o;
+    o.bench_file = a.bench;
+    o.calibration_file = a.calibration;
+    o.seed = a.seed;
+    o.procedure = a.procedure == "all" ? "" : a.procedure;
+    if (!run_on_hardware(o, a.out)) throw CLI::RuntimeError("the procedure failed on the hardware bench", 1);
+    return;
+  }
   const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper000.json" : a.bench;
   std::filesystem::create_directories(a.out);
   assembly::RunReport report;
@@ -258,6 +271,10 @@ void add_run_command(CLI::App& app) {
                   "align000's controllers: fast (deadbeat, fine thresholds) or paper (Kp/Ki and thresholds of paper 000)")
       ->check(CLI::IsMember({"fast", "paper"}))
       ->capture_default_str();
+  cmd->add_option("--calibration", args->calibration,
+                  "A hardware bench's calibration set (the Jacobians for align000, CCD-3's intrinsics for peg002)")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--simulate", args->simulate, "Simulate the bench even when its file has a hardware section");
   cmd->callback([args] { run(*args); });
 }
 

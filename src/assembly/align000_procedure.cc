@@ -241,6 +241,7 @@ Align000Procedure::Lines Align000Procedure::measure(const Images& images, const 
                                                     const std::map<std::string, Eigen::Vector2d>& shifts) {
   Lines found;
   std::string missing;
+  std::vector<FeatureLineShown> shown;
   nlohmann::json lines = nlohmann::json::object();
   nlohmann::json lines_missed = nlohmann::json::object();
   for (const auto& [cam, image] : images.by_camera) {
@@ -250,6 +251,12 @@ Align000Procedure::Lines Align000Procedure::measure(const Images& images, const 
     std::vector<MeasuredLine> measured = measure_lines(image, of_cam, options_.features);
     fit_silhouette_pairs(measured, options_.geometry.side_cameras);
     for (const MeasuredLine& m : measured) {
+      FeatureLineShown f{cam, m.predicted.name, m.predicted.p1, m.predicted.p2, m.found.has_value(), {0, 0}, {0, 0}};
+      if (m.found) {
+        f.found_p1 = m.found->p1;
+        f.found_p2 = m.found->p2;
+      }
+      shown.push_back(f);
       if (m.found) {
         found[m.predicted.name] = *m.found;
         lines[m.predicted.name] = line_json(*m.found);
@@ -264,6 +271,7 @@ Align000Procedure::Lines Align000Procedure::measure(const Images& images, const 
     }
   }
   log_.log(record_kind::kMeasurement, {{"what", what}, {"lines", lines}, {"not_found", lines_missed}}, truth_json());
+  show_feature_lines(std::move(shown));
   if (!missing.empty()) throw Error("missing features (" + what + "): " + missing);
   return found;
 }

@@ -8,6 +8,7 @@
 // and `loupe trials` alike: start/step, state and stage, the last estimate and its history, and
 // the move a cycle is about to command (PendingMove), which a MoveApprover may accept, edit or
 // reject before the stage moves. Without an approver every move is accepted (batch runs).
+#include <Eigen/Core>
 #include <functional>
 #include <optional>
 #include <nlohmann/json.hpp>
@@ -35,6 +36,15 @@ struct PendingMove {
   int step = 0;
   AxisTargets targets;
   nlohmann::json estimate;  // the cycle's last estimate (see Procedure::last_estimate())
+};
+
+// A feature line of the last measurement, in a camera's full-image pixels, for the overlay:
+// where the model predicted it and where the image showed it (found = false: not found).
+struct FeatureLineShown {
+  std::string camera, name;
+  Eigen::Vector2d predicted_p1{0, 0}, predicted_p2{0, 0};
+  bool found = false;
+  Eigen::Vector2d found_p1{0, 0}, found_p2{0, 0};
 };
 
 struct MoveDecision {
@@ -87,6 +97,8 @@ class Procedure {
   // null before the first. history() holds every one, in order, for reports and plots.
   const nlohmann::json& last_estimate() const { return last_estimate_; }
   const std::vector<nlohmann::json>& history() const { return history_; }
+  // The feature lines of the last measurement (empty for procedures that measure none).
+  const std::vector<FeatureLineShown>& feature_lines() const { return feature_lines_; }
 
   // Not owned; null: every move is accepted. Set before stepping, from the stepping thread.
   void set_move_approver(MoveApprover* approver) { approver_ = approver; }
@@ -114,6 +126,7 @@ class Procedure {
                        const nlohmann::json& extra, const std::optional<nlohmann::json>& truth);
   // Asks the approver about a move; returns the targets to command. Throws MoveRejected.
   AxisTargets approved_targets(const AxisTargets& targets, const std::string& why);
+  void show_feature_lines(std::vector<FeatureLineShown> lines) { feature_lines_ = std::move(lines); }
   void observe_frame(const std::string& camera, const cv::Mat& image) const {
     if (frame_observer_) frame_observer_(camera, image);
   }
@@ -127,6 +140,7 @@ class Procedure {
   int steps_ = 0;
   nlohmann::json last_estimate_;
   std::vector<nlohmann::json> history_;
+  std::vector<FeatureLineShown> feature_lines_;
   MoveApprover* approver_ = nullptr;
   FrameObserver frame_observer_;
 };

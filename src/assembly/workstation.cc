@@ -121,7 +121,7 @@ std::vector<LogLine> Workstation::log_lines() const {
 
 void Workstation::enqueue(std::function<void()> command, bool refused_during_procedure, const std::string& what) {
   if (refused_during_procedure && procedure_active_) {
-    refuse(what + " refused: a procedure is running (pause or abort it first)");
+    refuse(what + " refused: a procedure is running (abort it, or wait until it ends)");
     std::lock_guard lock(mutex_);
     ++state_.commands_done;
     return;
@@ -457,7 +457,18 @@ void Workstation::start_procedure(const std::string& name, bool step_mode) {
           if (b->clock_s()) session_->set_bench_clock([b] { return *b->clock_s(); });
           session_dir = dir.string();
         }
-        procedure_ = bench_->make_procedure(name, session_.get());
+        try {
+          procedure_ = bench_->make_procedure(name, session_.get());
+        } catch (...) {
+          // Refused (a calibration it needs is missing): no session folder is left behind for it.
+          if (session_) {
+            session_->close();
+            session_.reset();
+            std::error_code ignored;
+            std::filesystem::remove_all(session_dir, ignored);
+          }
+          throw;
+        }
         procedure_->set_move_approver(&gate_);
         procedure_->set_frame_observer(
             [this](const std::string& camera, const cv::Mat& image) { publish_frame(camera, image, 0); });
@@ -734,6 +745,7 @@ void Workstation::publish_procedure() {
   p.checklist = procedure_->checklist();
   p.last_estimate = procedure_->last_estimate();
   p.history = procedure_->history();
+  p.feature_lines = procedure_->feature_lines();
   p.abort_requested = abort_requested_;
 }
 

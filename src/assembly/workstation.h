@@ -86,6 +86,7 @@ struct ProcedureStatus {
   std::vector<std::string> checklist;
   nlohmann::json last_estimate;
   std::vector<nlohmann::json> history;
+  std::vector<FeatureLineShown> feature_lines;  // of the last measurement
   std::optional<PendingMove> pending;    // waiting for the operator (Step mode)
   std::optional<PendingMove> last_move;  // the last one decided
   bool step_mode = false;

@@ -13,8 +13,9 @@ ImTextureID tex(unsigned int name) { return reinterpret_cast<ImTextureID>(static
 
 }  // namespace
 
-std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, ViewTextures& textures, WidgetRects& rects,
-                                             float opacity, float width, float height) {
+std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, const assembly::WorkstationState& st,
+                                             ViewTextures& textures, WidgetRects& rects, float opacity, float width,
+                                             float height) {
   const assembly::CameraFeedState feed = ws.feed(camera_);
   std::optional<PixelReadout> readout;
   ImGui::BeginChild(("view:" + camera_).c_str(), ImVec2(width, height), true,
@@ -37,7 +38,6 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, ViewText
   if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", feed.calibration_note.c_str());
   // The live registration of this camera's tracked part.
   {
-    const assembly::WorkstationState st = ws.state();
     const auto it = st.track.find(camera_);
     if (st.tracking && it != st.track.end()) {
       const assembly::TrackStatus& t = it->second;
@@ -135,8 +135,19 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, ViewText
     const auto [eu, ev] = to_edge(io.MousePos);
     ws.measure(camera_, Eigen::Vector2d(eu - 0.5, ev - 0.5), io.KeyShift);
   }
+  // The procedure's last measured feature lines: predicted (amber) beside detected (cyan).
+  if (st.procedure) {
+    for (const auto& f : st.procedure->feature_lines) {
+      if (f.camera != camera_) continue;
+      dl->AddLine(to_screen(f.predicted_p1.x() + 0.5, f.predicted_p1.y() + 0.5),
+                  to_screen(f.predicted_p2.x() + 0.5, f.predicted_p2.y() + 0.5), IM_COL32(255, 190, 40, 200), 1.5f);
+      if (f.found) {
+        dl->AddLine(to_screen(f.found_p1.x() + 0.5, f.found_p1.y() + 0.5), to_screen(f.found_p2.x() + 0.5, f.found_p2.y() + 0.5),
+                    IM_COL32(40, 220, 255, 230), 2.0f);
+      }
+    }
+  }
   // The measured points of this camera.
-  const assembly::WorkstationState st = ws.state();
   for (const auto* p : {&st.first_point, &st.second_point}) {
     if (!*p || (*p)->camera != camera_) continue;
     const ImVec2 c = to_screen((*p)->pixel.x() + 0.5, (*p)->pixel.y() + 0.5);

@@ -26,8 +26,9 @@ class CameraView {
   const std::string& camera() const { return camera_; }
 
   // Draws into a child region of `size` at the cursor; returns the readout when hovered.
-  std::optional<PixelReadout> draw(assembly::Workstation& ws, ViewTextures& textures, WidgetRects& rects,
-                                   float overlay_opacity, float width, float height);
+  std::optional<PixelReadout> draw(assembly::Workstation& ws, const assembly::WorkstationState& state,
+                                   ViewTextures& textures, WidgetRects& rects, float overlay_opacity, float width,
+                                   float height);
 
   // Screen px per image px, and the image point at the view's centre.
   float zoom() const { return zoom_; }

@@ -158,7 +158,7 @@ void WorkstationWindow::draw_views(const assembly::WorkstationState& s, float x,
   readout_.reset();
   for (int i = 0; i < n; ++i) {
     if (i % best_cols != 0) ImGui::SameLine();
-    if (auto r = views_[i].draw(ws_, textures_, rects_, opacity_, cw, ch)) {
+    if (auto r = views_[i].draw(ws_, s, textures_, rects_, opacity_, cw, ch)) {
       readout_ = r;
       jog_camera_ = r->camera;  // the keyboard jog follows the view under the cursor
     }

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "app/run_loupe.h"
+#include "hw/shot_simulator.h"
 
 namespace loupe {
 namespace {
@@ -53,6 +54,32 @@ TEST(RunCli, Align000CalibratesAlignsAndReports) {
   EXPECT_THAT(page, HasSubstr("data:image/png;base64,"));
   EXPECT_THAT(page, HasSubstr("coarse orientation"));
   fs::remove_all(out);
+}
+
+// A hardware bench (the SHOT simulator on a pseudo-terminal, Aravis's fake camera): without the
+// calibration set its procedure needs, `loupe run` refuses before anything moves, saying so.
+TEST(RunCli, OnAHardwareBenchAMissingCalibrationIsRefusedBeforeAnythingMoves) {
+  hw::ShotSimulator controller;
+  const fs::path dir = fs::temp_directory_path() / ("loupe_run_hw_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const nlohmann::json bench = {
+      {"name", "hardware bench"},
+      {"scene", (source_dir() / "assets/scenes/paper002.json").string()},
+      {"stages", {{{"name", "carrier"}, {"role", "carrier"},
+                   {"axes", {{{"name", "cx"}, {"type", "translation"}, {"direction", {1, 0, 0}}, {"resolution_um", 0.5},
+                              {"soft_limits_mm", {-2, 2}}}}}}}},
+      {"hardware",
+       {{"cameras", {{{"name", "CCD-3"}, {"driver", "aravis"}, {"device", "Fake_1"}}}},
+        {"axes", {{{"name", "cx"}, {"driver", "shot"}, {"port", controller.device_path()}, {"channel", 1},
+                   {"pulses_per_um", 2}, {"timeout_ms", 300}}}}}}};
+  std::ofstream(dir / "bench.json") << bench.dump(1);
+  const auto r = testing::run_loupe("run --procedure peg002 --bench '" + (dir / "bench.json").string() + "' --out '" +
+                                    (dir / "out").string() + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("needs a calibration set"));
+  for (const auto& c : controller.received_commands()) EXPECT_THAT(c, ::testing::Not(HasSubstr("A:"))) << "moved";
+  EXPECT_FALSE(fs::exists(dir / "out" / "peg002_session"));
+  fs::remove_all(dir);
 }
 
 TEST(RunCli, RefusesAnUnknownProcedureAndAMissingOut) {

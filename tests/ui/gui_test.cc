@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <unistd.h>
 #include <filesystem>
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
@@ -46,15 +47,20 @@ double target_of(const assembly::WorkstationState& s, const std::string& name) {
 class Gui : public ::testing::Test {
  protected:
   virtual std::string bench_file() const { return "paper002.json"; }
+  virtual void adjust(GuiOptions&) const {}
   void SetUp() override {
     if (std::getenv("DISPLAY") == nullptr) GTEST_SKIP() << "no display (run under xvfb-run)";
-    out_ = std::filesystem::temp_directory_path() / "loupe_gui_test";
+    // ctest runs each test in its own process, side by side: a folder of its own.
+    out_ = std::filesystem::temp_directory_path() /
+           ("loupe_gui_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
     std::filesystem::remove_all(out_);
     GuiOptions o;
     o.workstation.bench.bench_file = source_dir() / "assets/benches" / bench_file();
     o.workstation.out_dir = out_;
     o.width = 1500;
     o.height = 950;
+    adjust(o);
     app_ = std::make_unique<GuiApp>(o);
     ASSERT_TRUE(app_->run_until([&] { return ws().state().ready || !ws().state().error.empty(); }, 60));
     ASSERT_TRUE(ws().state().ready) << ws().state().error;
@@ -120,6 +126,11 @@ TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
   EXPECT_NE(ws().state().message.find("fault latched"), std::string::npos) << ws().state().message;
   click("clear_fault");
   ASSERT_TRUE(app_->run_until([&] { return !ws().state().fault; }, 10));
+  // The button does what the key does.
+  click("estop");
+  ASSERT_TRUE(ws().state().fault) << "the EMERGENCY STOP button latches the stop";
+  click("clear_fault");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().fault; }, 10));
 
   // A click on CCD-3's view measures the model point under it; the right arrow, with the cursor
   // over that view, jogs the keyboard's stage (the carrier, which carries CCD-3) by 10 um.
@@ -176,6 +187,12 @@ TEST_F(Gui, Peg002InStepModeToTheInsertionAcceptingEachMove) {
 class GuiOnPaper000Bench : public Gui {
  protected:
   std::string bench_file() const override { return "paper000.json"; }
+  // The Jacobian run and align000 grab hundreds of frames: the views show the procedure's own
+  // frames, no extra live ones, and the UI draws 10 times a second, so the test stays cheap.
+  void adjust(GuiOptions& o) const override {
+    o.workstation.live = false;
+    o.max_fps = 10;
+  }
 };
 
 // Paper 000 from the window: the Jacobian calibration in Run mode, then align000 in Step mode to

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <thread>
+#include <unistd.h>
 
 #include "assembly/eventually.h"
 #include "assembly/session_replay.h"
@@ -34,7 +35,7 @@ const AxisState& axis(const WorkstationState& s, const std::string& name) {
 }
 
 TEST(Workstation, ABenchFileWithErrorsIsShownAndRefusesCommands) {
-  const auto dir = std::filesystem::temp_directory_path() / "loupe_workstation_bad_bench";
+  const auto dir = std::filesystem::temp_directory_path() / ("loupe_workstation_bad_bench_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "bench.json") << "{\"name\": \"broken\", \"stages\": 3}";
   WorkstationOptions o;
@@ -51,8 +52,11 @@ TEST(Workstation, ABenchFileWithErrorsIsShownAndRefusesCommands) {
 }
 
 TEST(Workstation, Align000WithoutJacobiansIsRefusedWithTheReason) {
+  const auto out = std::filesystem::temp_directory_path() / ("loupe_workstation_refused_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(out);
   WorkstationOptions o;
   o.bench.bench_file = source_dir() / "assets/benches/paper000.json";
+  o.out_dir = out;
   o.live = false;
   Workstation ws(o);
   ASSERT_TRUE(eventually([&] { return ws.state().ready || !ws.state().error.empty(); }, 60));
@@ -63,12 +67,16 @@ TEST(Workstation, Align000WithoutJacobiansIsRefusedWithTheReason) {
   ASSERT_TRUE(eventually([&] { return ws.state().commands_done > done; }, 10));
   EXPECT_NE(ws.state().message.find("image Jacobians"), std::string::npos) << ws.state().message;
   EXPECT_FALSE(ws.state().procedure);
+  EXPECT_FALSE(std::filesystem::exists(out / "align000_session")) << "no session folder for a refused start";
+  std::filesystem::remove_all(out);
 }
 
 class WorkstationOnPeg002Bench : public ::testing::Test {
  protected:
   void SetUp() override {
-    out_ = std::filesystem::temp_directory_path() / "loupe_workstation_test";
+    out_ = std::filesystem::temp_directory_path() /
+           ("loupe_workstation_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+            "_" + std::to_string(::getpid()));
     std::filesystem::remove_all(out_);
     WorkstationOptions o;
     o.bench.bench_file = source_dir() / "assets/benches/paper002.json";
