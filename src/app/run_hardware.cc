@@ -44,22 +44,14 @@ bool run_on_hardware(const assembly::WorkstationBenchOptions& options, const std
     }
     session.close();
   }
-  assembly::RunReport report;
-  report.title = "loupe run (hardware)";
-  assembly::ProcedureSummary summary;
-  summary.procedure = name;
-  summary.success = procedure->state() == assembly::ProcedureState::kSucceeded;
-  summary.reason = procedure->reason();
-  const assembly::SessionLog log = assembly::read_session(session_dir);
-  summary.stage_steps = assembly::stage_steps_from_session(log, name);
-  summary.extra["session"] = session_dir.string();
-  report.procedures.push_back(summary);
-  report.plots = assembly::stage_plots_from_session(log, name);
+  const bool success = procedure->state() == assembly::ProcedureState::kSucceeded;
+  const assembly::RunReport report = assembly::run_report_from_session(
+      assembly::read_session(session_dir), name, success, procedure->reason(), "loupe run (hardware)");
   assembly::write_run_report(out, report);
-  std::cout << name << ": " << (summary.success ? "succeeded" : "FAILED") << " in " << procedure->steps()
+  std::cout << name << ": " << (success ? "succeeded" : "FAILED") << " in " << procedure->steps()
             << " steps on the hardware bench\n";
-  if (!summary.success) std::cout << "  reason: " << summary.reason << "\n";
-  return summary.success;
+  if (!success) std::cout << "  reason: " << procedure->reason() << "\n";
+  return success;
 }
 
 }  // namespace loupe::app

@@ -244,4 +244,19 @@ std::vector<std::pair<std::string, int>> stage_steps_from_session(const SessionL
   return out;
 }
 
+RunReport run_report_from_session(const SessionLog& log, const std::string& procedure, bool success,
+                                  const std::string& reason, const std::string& title) {
+  RunReport report;
+  report.title = title;
+  ProcedureSummary summary;
+  summary.procedure = procedure;
+  summary.success = success;
+  summary.reason = reason;
+  summary.stage_steps = stage_steps_from_session(log, procedure);
+  summary.extra["session"] = log.folder.string();
+  report.procedures.push_back(summary);
+  report.plots = stage_plots_from_session(log, procedure);
+  return report;
+}
+
 }  // namespace loupe::assembly

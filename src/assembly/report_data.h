@@ -77,6 +77,11 @@ std::vector<StagePlot> stage_plots_from_session(const SessionLog& log, const std
 // steps; the last one, ending at step e, took e - s + 1.
 std::vector<std::pair<std::string, int>> stage_steps_from_session(const SessionLog& log, const std::string& procedure);
 
+// The report of one procedure from its session (what the window and `loupe run` on a hardware
+// bench write): its steps per stage and its estimates plotted, as write_run_report lays them out.
+RunReport run_report_from_session(const SessionLog& log, const std::string& procedure, bool success,
+                                  const std::string& reason, const std::string& title);
+
 // The unit of an error name from its suffix ("dtheta_x_deg" -> "deg"), or "".
 std::string unit_of(const std::string& name);
 

@@ -712,17 +712,9 @@ void Workstation::write_report(const std::filesystem::path& session_dir, const P
   // The report `loupe run` writes, from the session just closed: the steps per stage, the
   // estimates plotted against the cycle with the truth beside them where the bench has one.
   try {
-    const SessionLog log = read_session(session_dir);
-    RunReport report;
-    report.title = "loupe gui: " + p.name();
-    ProcedureSummary summary;
-    summary.procedure = p.name();
-    summary.success = p.state() == ProcedureState::kSucceeded;
-    summary.reason = p.reason();
-    summary.stage_steps = stage_steps_from_session(log, p.name());
-    summary.extra["session"] = session_dir.string();
-    report.procedures.push_back(summary);
-    report.plots = stage_plots_from_session(log, p.name());
+    RunReport report = run_report_from_session(read_session(session_dir), p.name(),
+                                               p.state() == ProcedureState::kSucceeded, p.reason(),
+                                               "loupe gui: " + p.name());
     report.notes.push_back("Run from the operator's window on '" + state().bench_name + "'.");
     write_run_report(session_dir, report);
     std::lock_guard lock(mutex_);

@@ -1,6 +1,8 @@
 #include "assembly/workstation_bench.h"
 
 #include <algorithm>
+#include <cmath>
+#include <ctime>
 #include <iomanip>
 #include <sstream>
 
@@ -16,6 +18,23 @@ namespace {
 std::string fixed(double v, int digits) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+// "2026-12-14T04:40:00Z, 5 days old" (the set's stamp and its age now); the stamp alone when it
+// does not parse.
+std::string stamp_and_age(const std::string& utc) {
+  std::tm tm{};
+  std::istringstream in(utc);
+  in >> std::get_time(&tm, "%Y-%m-%dT%H:%M:%SZ");
+  if (in.fail()) return utc;
+  const double days = std::difftime(std::time(nullptr), timegm(&tm)) / 86400.0;
+  std::ostringstream s;
+  if (days < 1) {
+    s << utc << ", " << std::lround(days * 24) << " h old";
+  } else {
+    s << utc << ", " << std::lround(days) << " days old";
+  }
   return s.str();
 }
 
@@ -210,12 +229,12 @@ OverlayCamera WorkstationBench::overlay_camera(const std::string& name, const Sc
       out.camera.cam_from_world = c.virtual_camera->cam_from_world;
       out.calibrated = true;
       out.note = "virtual camera, residual " + fixed(c.virtual_camera->residual_px, 2) + " px (" +
-                 calibration_->created_utc + ")";
+                 stamp_and_age(calibration_->created_utc) + ")";
     } else if (c.intrinsics && out.camera.is_pinhole()) {
       out.camera.intrinsics = c.intrinsics->intrinsics;
       out.calibrated = true;
       out.note = "intrinsics, rms " + fixed(c.intrinsics->avg_reprojection_error_px, 2) + " px, nominal pose (" +
-                 calibration_->created_utc + ")";
+                 stamp_and_age(calibration_->created_utc) + ")";
     }
   }
   return out;

@@ -1,5 +1,7 @@
 #include "assembly/procedure.h"
 
+#include "assembly/session.h"
+
 #include <gtest/gtest.h>
 
 #include <stdexcept>
@@ -78,6 +80,75 @@ TEST(Procedure, AnExceptionFailsItWithTheMessage) {
   EXPECT_EQ(c.reason(), "sensor lost");
   EXPECT_EQ(c.stops, 1);
   EXPECT_EQ(to_string(c.state()), std::string("failed"));
+}
+
+}  // namespace
+}  // namespace loupe::assembly
+
+namespace loupe::assembly {
+namespace {
+
+// A procedure whose cycle estimates an error and moves an axis by it, through the approver.
+class Mover : public Procedure {
+ public:
+  std::string name() const override { return "mover"; }
+  AxisTargets commanded;
+  ProcedureLog* log = nullptr;
+
+ protected:
+  void do_step() override {
+    enter_stage("align X");
+    record_estimate(*log, "align X", {{"dx_um", 12.0}}, {}, std::nullopt);
+    commanded = approved_targets({{"X", 0.012}}, "align X");
+    succeed();
+  }
+};
+
+class Answer : public MoveApprover {
+ public:
+  explicit Answer(MoveDecision d) : decision(std::move(d)) {}
+  MoveDecision decide(const PendingMove& m) override {
+    seen = m;
+    return decision;
+  }
+  MoveDecision decision;
+  PendingMove seen;
+};
+
+TEST(ProcedureMoves, TheApproverSeesTheEstimateAndItsEditIsCommanded) {
+  Mover p;
+  ProcedureLog log(nullptr, p);
+  p.log = &log;
+  Answer edit(MoveDecision{true, {{"X", 0.010}}, ""});
+  p.set_move_approver(&edit);
+  p.step();
+  EXPECT_EQ(p.state(), ProcedureState::kSucceeded);
+  EXPECT_EQ(edit.seen.why, "align X");
+  EXPECT_EQ(edit.seen.targets, (AxisTargets{{"X", 0.012}}));
+  EXPECT_EQ(edit.seen.estimate["errors"]["dx_um"], 12.0);
+  EXPECT_EQ(p.commanded, (AxisTargets{{"X", 0.010}}));
+  EXPECT_EQ(p.last_estimate()["what"], "align X");
+  EXPECT_EQ(p.history().size(), 1u);
+}
+
+TEST(ProcedureMoves, ARejectionAbortsAndAnEditOfOtherAxesFails) {
+  Mover rejected;
+  ProcedureLog log(nullptr, rejected);
+  rejected.log = &log;
+  Answer no(MoveDecision{false, {}, "too far"});
+  rejected.set_move_approver(&no);
+  rejected.step();
+  EXPECT_EQ(rejected.state(), ProcedureState::kAborted);
+  EXPECT_NE(rejected.reason().find("too far"), std::string::npos) << rejected.reason();
+
+  Mover wrong;
+  ProcedureLog log2(nullptr, wrong);
+  wrong.log = &log2;
+  Answer other(MoveDecision{true, {{"Y", 0.01}}, ""});
+  wrong.set_move_approver(&other);
+  wrong.step();
+  EXPECT_EQ(wrong.state(), ProcedureState::kFailed);
+  EXPECT_NE(wrong.reason().find("axes differ"), std::string::npos) << wrong.reason();
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 
 #include "assembly/eventually.h"
 #include "assembly/session_replay.h"
+#include "calib/calibration_set.h"
 #include "hw/simulated_bench.h"
 
 namespace loupe::assembly {
@@ -69,6 +70,33 @@ TEST(Workstation, Align000WithoutJacobiansIsRefusedWithTheReason) {
   EXPECT_FALSE(ws.state().procedure);
   EXPECT_FALSE(std::filesystem::exists(out / "align000_session")) << "no session folder for a refused start";
   std::filesystem::remove_all(out);
+}
+
+TEST(Workstation, ACalibrationSetsCameraIsShownCalibratedWithItsResidualAndAge) {
+  const auto dir = std::filesystem::temp_directory_path() / ("loupe_workstation_calibrated_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  calib::CalibrationSet set;
+  set.bench_name = "paper 002";
+  calib::CameraIntrinsicsEntry k;
+  k.intrinsics = PinholeIntrinsics::from_K((Eigen::Matrix3d() << 20000, 0, 1224, 0, 20000, 1025, 0, 0, 1).finished());
+  k.image_width = 2448;
+  k.image_height = 2050;
+  k.avg_reprojection_error_px = 0.21;
+  set.camera_or_add("CCD-3").intrinsics = k;
+  calib::save_calibration_set(set, dir / "set.yml");
+  WorkstationOptions o;
+  o.bench.bench_file = source_dir() / "assets/benches/paper002.json";
+  o.bench.calibration_file = dir / "set.yml";
+  o.live = false;
+  Workstation ws(o);
+  ASSERT_TRUE(eventually([&] { return ws.state().ready || !ws.state().error.empty(); }, 60));
+  ASSERT_TRUE(ws.state().ready) << ws.state().error;
+  const CameraFeedState f = ws.feed("CCD-3");
+  EXPECT_TRUE(f.calibrated);
+  EXPECT_NE(f.calibration_note.find("rms 0.21 px"), std::string::npos) << f.calibration_note;
+  EXPECT_NE(f.calibration_note.find(" old"), std::string::npos) << f.calibration_note;
+  EXPECT_FALSE(ws.feed("CCD-1").calibrated);
+  std::filesystem::remove_all(dir);
 }
 
 class WorkstationOnPeg002Bench : public ::testing::Test {
