@@ -71,14 +71,7 @@ Workstation::Workstation(WorkstationOptions options)
 
 Workstation::~Workstation() {
   gate_.cancel("the workstation is closing");
-  if (auto* m = motion_.load()) {
-    for (const auto& axis : m->axis_names()) {
-      try {
-        m->stop(axis);
-      } catch (const std::exception&) {
-      }
-    }
-  }
+  stop_axes();
   {
     std::lock_guard lock(mutex_);
     stop_ = true;
@@ -411,8 +404,16 @@ void Workstation::track(const std::string& camera, const cv::Mat& image) {
 }
 
 void Workstation::stop_axes() {
+  // Called from the UI thread (Abort): a controller that does not answer is reported, never thrown
+  // into the window, and the other axes are still told.
   if (auto* m = motion_.load()) {
-    for (const auto& axis : m->axis_names()) m->stop(axis);
+    for (const auto& axis : m->axis_names()) {
+      try {
+        m->stop(axis);
+      } catch (const std::exception& e) {
+        refuse("stopping axis '" + axis + "' failed: " + e.what());
+      }
+    }
   }
 }
 
