@@ -909,6 +909,5 @@ ViewImage Workstation::make_view(const std::string& camera, const cv::Mat& image
   return v;
 }
 
-bool Workstation::procedure_active() const { return procedure_active_; }
 
 }  // namespace loupe::assembly

@@ -248,7 +248,6 @@ class Workstation {
   ViewImage make_view(const std::string& camera, const cv::Mat& image, const ViewWindow& window);
   void publish_axes();
   void publish_procedure();
-  bool procedure_active() const;
 
   WorkstationOptions options_;
   const std::chrono::steady_clock::time_point start_;

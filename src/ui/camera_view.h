@@ -30,10 +30,6 @@ class CameraView {
                                    ViewTextures& textures, WidgetRects& rects, float overlay_opacity, float width,
                                    float height);
 
-  // Screen px per image px, and the image point at the view's centre.
-  float zoom() const { return zoom_; }
-  void reset() { zoom_ = 0; }
-
  private:
   std::string camera_;
   float zoom_ = 0;       // 0: fit at the next draw

@@ -149,6 +149,17 @@ TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
   for (const auto& a : s.axes) targets += a.name + "=" + std::to_string(a.status.target) + " ";
   EXPECT_GT(std::abs(target_of(s, name) - x_before), 0.005) << "CCD-3's image x is mostly the carrier's X: " << targets;
   app_->screenshot(artifact("gui_measure.png"));
+
+  // The wheel over CCD-3's view zooms in about the cursor: the worker is asked for, and delivers,
+  // a smaller part of the image around the view's centre.
+  app_->driver().scroll_at(view->cx(), view->cy(), 3.0f);
+  ASSERT_TRUE(app_->run_until([&] {
+    const auto f = ws().feed("CCD-3");
+    return app_->driver().idle() && f.view && f.view->window.image_rect.height < f.sensor.height / 1.5;
+  }, 20));
+  const auto f = ws().feed("CCD-3");
+  const cv::Rect& r = f.view->window.image_rect;
+  EXPECT_NEAR(r.y + r.height / 2.0, f.sensor.height / 2.0, 0.1 * f.sensor.height) << "zoomed about the cursor";
 }
 
 TEST_F(Gui, Peg002InStepModeToTheInsertionAcceptingEachMove) {

@@ -12,6 +12,7 @@
 
 #include "assembly/workstation.h"
 #include "assembly/eventually.h"
+#include "assembly/test_folders.h"
 #include "hw/shot_simulator.h"
 
 namespace loupe::assembly {
@@ -44,7 +45,7 @@ std::filesystem::path hardware_bench_file(const std::filesystem::path& dir, cons
 
 TEST(WorkstationOnHardware, JogFramesAndEmergencyStopReachTheDevices) {
   hw::ShotSimulator controller;
-  const auto dir = std::filesystem::temp_directory_path() / ("loupe_ws_hw_" + std::to_string(::getpid()));
+  const auto dir = testing::fresh_dir("hardware_bench");
   WorkstationOptions o;
   o.bench.bench_file = hardware_bench_file(dir, controller.device_path());
   o.bench.procedure = "peg002";

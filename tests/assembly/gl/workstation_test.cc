@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "assembly/eventually.h"
+#include "assembly/test_folders.h"
 #include "assembly/session_replay.h"
 #include "calib/calibration_set.h"
 #include "hw/simulated_bench.h"
@@ -36,7 +37,7 @@ const AxisState& axis(const WorkstationState& s, const std::string& name) {
 }
 
 TEST(Workstation, ABenchFileWithErrorsIsShownAndRefusesCommands) {
-  const auto dir = std::filesystem::temp_directory_path() / ("loupe_workstation_bad_bench_" + std::to_string(::getpid()));
+  const auto dir = testing::fresh_dir("bad_bench");
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "bench.json") << "{\"name\": \"broken\", \"stages\": 3}";
   WorkstationOptions o;
@@ -53,8 +54,7 @@ TEST(Workstation, ABenchFileWithErrorsIsShownAndRefusesCommands) {
 }
 
 TEST(Workstation, Align000WithoutJacobiansIsRefusedWithTheReason) {
-  const auto out = std::filesystem::temp_directory_path() / ("loupe_workstation_refused_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(out);
+  const auto out = testing::fresh_dir("refused");
   WorkstationOptions o;
   o.bench.bench_file = source_dir() / "assets/benches/paper000.json";
   o.out_dir = out;
@@ -73,7 +73,7 @@ TEST(Workstation, Align000WithoutJacobiansIsRefusedWithTheReason) {
 }
 
 TEST(Workstation, ACalibrationSetsCameraIsShownCalibratedWithItsResidualAndAge) {
-  const auto dir = std::filesystem::temp_directory_path() / ("loupe_workstation_calibrated_" + std::to_string(::getpid()));
+  const auto dir = testing::fresh_dir("calibrated");
   std::filesystem::create_directories(dir);
   calib::CalibrationSet set;
   set.bench_name = "paper 002";
@@ -102,10 +102,7 @@ TEST(Workstation, ACalibrationSetsCameraIsShownCalibratedWithItsResidualAndAge) 
 class WorkstationOnPeg002Bench : public ::testing::Test {
  protected:
   void SetUp() override {
-    out_ = std::filesystem::temp_directory_path() /
-           ("loupe_workstation_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-            "_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(out_);
+    out_ = testing::fresh_dir(::testing::UnitTest::GetInstance()->current_test_info()->name());
     WorkstationOptions o;
     o.bench.bench_file = source_dir() / "assets/benches/paper002.json";
     o.out_dir = out_;
