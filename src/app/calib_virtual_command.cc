@@ -45,8 +45,11 @@ void run_calib_virtual(const CalibVirtualArgs& a) {
   nlohmann::json j = calib::virtual_calibration_to_json(result);
   j["pairs_file"] = a.pairs;
   j["intrinsics_file"] = a.intrinsics;
-  j["image_width"] = intrinsics.image_width;
-  j["image_height"] = intrinsics.image_height;
+  // The intrinsics file's image size is optional: copied when it has one.
+  if (intrinsics.image_width && intrinsics.image_height) {
+    j["image_width"] = *intrinsics.image_width;
+    j["image_height"] = *intrinsics.image_height;
+  }
   j["endpoint_sigma_px"] = a.sigma_px;
   write_file_atomically(a.out, j.dump(1) + "\n");
   for (const auto& s : result.stages) {

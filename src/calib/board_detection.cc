@@ -1,5 +1,6 @@
 #include "calib/board_detection.h"
 
+#include <algorithm>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -72,27 +73,56 @@ constexpr float kCharucoShiftPx = 0.0f;
 
 std::string size_text(cv::Size s) { return std::to_string(s.width) + " x " + std::to_string(s.height); }
 
+// A board given by its squares instead of its inner corners is the usual mistake: say which count.
+std::string inner_note(const BoardSpec& spec) {
+  return "; " + size_text(spec.size) + " counts inner corners, one fewer than the squares along each side: a " +
+         size_text(spec.size) + " pattern has " + size_text(cv::Size(spec.size.width + 1, spec.size.height + 1)) +
+         " squares";
+}
+
 BoardDetection detect_chessboard(const cv::Mat& grey, const BoardSpec& spec, const BoardDetectionOptions& o) {
   BoardDetection d;
   std::vector<cv::Point2f> corners;
+  // The search image: shrunk when asked; corners found there are mapped back (pixel centres:
+  // full = (small + 0.5) * scale - 0.5) and refined at full size.
+  cv::Mat search = grey;
+  double scale = 1.0;
+  const int longer = std::max(grey.cols, grey.rows);
+  if (o.find_max_side_px > 0 && longer > o.find_max_side_px) {
+    scale = static_cast<double>(longer) / o.find_max_side_px;
+    cv::resize(grey, search, cv::Size(), 1.0 / scale, 1.0 / scale, cv::INTER_AREA);
+    scale = static_cast<double>(grey.cols) / search.cols;
+  }
+  auto to_full = [&] {
+    if (scale == 1.0) return;
+    for (auto& c : corners) {
+      c.x = static_cast<float>((c.x + 0.5) * scale - 0.5);
+      c.y = static_cast<float>((c.y + 0.5) * scale - 0.5);
+    }
+  };
+  const cv::TermCriteria subpix(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, o.subpix_max_iterations,
+                                o.subpix_epsilon_px);
   if (spec.detector == BoardDetector::kClassic) {
     const int flags = o.classic_flags >= 0
                           ? o.classic_flags
                           : cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
-    if (!cv::findChessboardCorners(grey, spec.size, corners, flags)) {
-      d.failure_reason = "no " + size_text(spec.size) + " chessboard found (findChessboardCorners)";
+    if (!cv::findChessboardCorners(search, spec.size, corners, flags)) {
+      d.failure_reason = "no " + size_text(spec.size) + " chessboard found (findChessboardCorners" + inner_note(spec) + ")";
       return d;
     }
-    cv::cornerSubPix(grey, corners, cv::Size(o.subpix_half_window, o.subpix_half_window), cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, o.subpix_max_iterations,
-                                      o.subpix_epsilon_px));
+    to_full();
+    cv::cornerSubPix(grey, corners, cv::Size(o.subpix_half_window, o.subpix_half_window), cv::Size(-1, -1), subpix);
   } else {
     const int flags = o.sb_flags >= 0
                           ? o.sb_flags
                           : cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY;
-    if (!cv::findChessboardCornersSB(grey, spec.size, corners, flags)) {
-      d.failure_reason = "no " + size_text(spec.size) + " chessboard found (findChessboardCornersSB)";
+    if (!cv::findChessboardCornersSB(search, spec.size, corners, flags)) {
+      d.failure_reason = "no " + size_text(spec.size) + " chessboard found (findChessboardCornersSB" + inner_note(spec) + ")";
       return d;
+    }
+    if (scale != 1.0) {
+      to_full();
+      cv::cornerSubPix(grey, corners, cv::Size(o.subpix_half_window, o.subpix_half_window), cv::Size(-1, -1), subpix);
     }
   }
   const std::vector<cv::Point3f> object = spec.object_points();
@@ -205,6 +235,7 @@ std::vector<cv::Point3f> BoardSpec::object_points() const {
 
 void BoardDetectionOptions::check() const {
   if (subpix_half_window < 1) throw Error("cornerSubPix half window must be >= 1 px");
+  if (find_max_side_px < 0) throw Error("find_max_side_px must be >= 0 (0: full size)");
   if (subpix_max_iterations < 1) throw Error("cornerSubPix iterations must be >= 1");
   if (!(subpix_epsilon_px > 0.0)) throw Error("cornerSubPix epsilon must be > 0 px");
   if (charuco_min_markers < 1) throw Error("ChArUco minimum markers per corner must be >= 1");

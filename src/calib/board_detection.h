@@ -47,6 +47,10 @@ struct BoardDetectionOptions {
   int subpix_half_window = 11;
   int subpix_max_iterations = 30;
   double subpix_epsilon_px = 0.1;
+  // Chessboards: find the corners on a copy of the image shrunk so that its longer side is at most
+  // this (0: at full size), then refine them with cornerSubPix at full size. A 5 MP microscope
+  // frame takes findChessboardCorners seconds, and far longer where no board is complete.
+  int find_max_side_px = 0;
   // Sector-based detector flags; -1: NORMALIZE_IMAGE | ACCURACY.
   int sb_flags = -1;
   // ChArUco: corners need this many adjacent markers, and a view this many corners.

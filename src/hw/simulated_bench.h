@@ -37,6 +37,12 @@ class SimulatedBench : public Bench {
   // Fault injection (hw/simulated_faults.h): lost frames of a camera, stalled axes.
   SimulatedFaults& faults() { return faults_; }
   const SimulatedFaults& faults() const { return faults_; }
+  // The calibration target holder (see SimulatedWorld::hold_target).
+  void hold_target(const std::string& name, std::shared_ptr<const Model> target,
+                   const Eigen::Isometry3d& world_from_target) {
+    world_.hold_target(name, std::move(target), world_from_target);
+  }
+  void release_target() { world_.release_target(); }
   // The zoom lens of a camera (see SimulatedWorld::set_zoom).
   void set_zoom(const std::string& camera, double zoom);
   // The world's truth with what a frame of `camera` was taken with (its id and time).

@@ -225,7 +225,39 @@ Scene SimulatedWorld::true_scene() const {
     const Eigen::Isometry3d world_from_cam = stage_motion(cam.name, true) * cam.cam_from_world.inverse();
     cam.cam_from_world = world_from_cam.inverse();
   }
+  const auto lock = motion_.hold();
+  if (target_) {
+    // The operator clears the field for the target: the parts are out of the cameras' sight (not
+    // rendered) while their contacts still apply.
+    for (auto& sm : scene.models) sm.visible = false;
+    scene.models.push_back(*target_);
+  }
   return scene;
+}
+
+void SimulatedWorld::hold_target(const std::string& name, std::shared_ptr<const Model> target,
+                                 const Eigen::Isometry3d& world_from_target) {
+  if (!target) throw Error("calibration target '" + name + "': no model given");
+  for (const auto& sm : truth_initial_.models) {
+    if (sm.name == name) throw Error("calibration target '" + name + "': the bench has a part of that name");
+  }
+  const auto lock = motion_.hold();
+  SceneModel sm;
+  sm.name = name;
+  sm.model = std::move(target);
+  sm.world_from_model = world_from_target;
+  target_ = std::move(sm);
+}
+
+void SimulatedWorld::release_target() {
+  const auto lock = motion_.hold();
+  target_.reset();
+}
+
+std::optional<Eigen::Isometry3d> SimulatedWorld::world_from_target() const {
+  const auto lock = motion_.hold();
+  if (!target_) return std::nullopt;
+  return target_->world_from_model;
 }
 
 Camera SimulatedWorld::true_camera(const std::string& name) const {
@@ -238,10 +270,15 @@ nlohmann::json SimulatedWorld::truth_json() const {
   j["time_s"] = clock_.now_s();
   j["seed"] = config_.seed;
   if (config_.truth.part_seed) j["part_seed"] = *config_.truth.part_seed;
-  for (std::size_t i = 0; i < scene.models.size(); ++i) {
+  for (std::size_t i = 0; i < part_scales_.size(); ++i) {
     const auto& sm = scene.models[i];
     j["models"][sm.name] = {{"world_from_model", matrix_json(to_matrix(sm.world_from_model))},
                             {"scale", part_scales_[i]}};
+  }
+  if (scene.models.size() > part_scales_.size()) {
+    const auto& target = scene.models.back();
+    j["calibration_target"] = {{"name", target.name},
+                               {"world_from_target", matrix_json(to_matrix(target.world_from_model))}};
   }
   for (const auto& cam : scene.cameras) {
     nlohmann::json c;

@@ -54,6 +54,18 @@ class SimulatedWorld {
   // directions, the clock.
   nlohmann::json truth_json() const;
 
+  // The calibration target holder (the wizard's target on the simulated bench): a model, such as
+  // the chessboard scaled to the camera's field, held at world_from_target. While held it is part
+  // of the true scene, so every camera images it like any part (rendered, defocused, noisy); it is
+  // never in the nominal scene, since loupe is not told where the operator holds it. The operator
+  // clears the field for it: while it is held the bench's parts are not rendered (their contacts
+  // still apply).
+  void hold_target(const std::string& name, std::shared_ptr<const Model> target,
+                   const Eigen::Isometry3d& world_from_target);
+  void release_target();
+  // Where the target is held (truth), if it is.
+  std::optional<Eigen::Isometry3d> world_from_target() const;
+
   const BenchConfig& config() const { return config_; }
 
  private:
@@ -77,6 +89,7 @@ class SimulatedWorld {
   SimClock clock_;
   std::optional<std::string> contact_;
   std::map<std::string, double> zoom_;
+  std::optional<SceneModel> target_;
 };
 
 }  // namespace loupe::hw

@@ -1,7 +1,7 @@
 // Intrinsics YAML files: what we write carries the keys of OpenCV's calibration sample (read back
 // with cv::FileStorage as any other tool would) plus the standard deviations, failed views and
-// hold-out; load_intrinsics_yaml reads ours and OpenCV's own left_intrinsics.yml, and names the
-// file and key of whatever is missing or malformed.
+// hold-out; load_intrinsics_yaml reads ours, OpenCV's own left_intrinsics.yml, minimal OpenCV-style
+// files and ROS camera_info YAML, and names the file and key of whatever is missing or malformed.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -193,9 +193,13 @@ std::string replace(std::string text, const std::string& from, const std::string
 TEST_F(IntrinsicsFileTest, BadFilesAreErrorsThatNameTheFileAndKey) {
   write_text(path("good.yml"), kGood);
   EXPECT_EQ(load_intrinsics_yaml(path("good.yml")).intrinsics.fx, 500.0);
-  expect_load_error(replace(kGood, "image_width: 640\n", ""), "image_width: missing required key");
+  expect_load_error(replace(kGood, "image_width: 640\n", ""),
+                    "image_width: missing while image_height is given (give both or neither)");
   expect_load_error(replace(kGood, "image_height: 480", "image_height: -4"), "image_height: expected a positive");
-  expect_load_error(replace(kGood, "avg_reprojection_error: 0.25\n", ""), "avg_reprojection_error: missing required key");
+  expect_load_error(replace(kGood, "avg_reprojection_error: 0.25", "avg_reprojection_error: -1"),
+                    "avg_reprojection_error: must be >= 0");
+  expect_load_error(replace(kGood, "camera_matrix: !!opencv-matrix", "camera_matrx: !!opencv-matrix"),
+                    "camera_matrix: missing required key");
   expect_load_error(replace(kGood, "rows: 3\n   cols: 3\n   dt: d\n   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]",
                             "rows: 2\n   cols: 2\n   dt: d\n   data: [ 500., 0., 0., 500. ]"),
                     "camera_matrix: expected a 3x3 matrix, got 2x2");
@@ -213,13 +217,192 @@ TEST_F(IntrinsicsFileTest, BadFilesAreErrorsThatNameTheFileAndKey) {
   write_text(path("eight.yml"), replace(kGood, "rows: 5\n   cols: 1\n   dt: d\n   data: [ -0.1, 0.01, 0., 0., 0. ]",
                                         "rows: 8\n   cols: 1\n   dt: d\n   data: [ -0.1, 0.01, 0., 0., 0.02, 0., 0., 0. ]"));
   EXPECT_EQ(load_intrinsics_yaml(path("eight.yml")).intrinsics.distortion[4], 0.02);
-  expect_load_error("this: [is not: closed", "not a valid OpenCV FileStorage file");
+  expect_load_error("%YAML:1.0\n---\nthis: [is not: closed", "not a valid OpenCV FileStorage file");
+  // Without OpenCV's header a file is read as ROS camera_info YAML, whose errors give the line.
+  expect_load_error("this: [is not: closed", "line 1: cannot read as ROS camera_info YAML");
   try {
     load_intrinsics_yaml(path("nowhere.yml"));
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), path("nowhere.yml").string() + ": no such file");
   }
+}
+
+TEST_F(IntrinsicsFileTest, AMinimalOpenCvStyleFileLoads) {
+  // image_width, image_height, camera_matrix and distortion_coefficients only: no
+  // avg_reprojection_error, as a hand-made file or another tool's may be.
+  write_text(path("minimal.yml"), replace(kGood, "avg_reprojection_error: 0.25\n", ""));
+  const IntrinsicsFile f = load_intrinsics_yaml(path("minimal.yml"));
+  EXPECT_EQ(f.image_width, 640);
+  EXPECT_EQ(f.image_height, 480);
+  EXPECT_FALSE(f.avg_reprojection_error.has_value());
+  EXPECT_EQ(f.intrinsics.fx, 500.0);
+  EXPECT_EQ(f.intrinsics.cy, 240.0);
+  EXPECT_EQ(f.intrinsics.distortion[0], -0.1);
+  EXPECT_EQ(f.intrinsics.distortion[1], 0.01);
+  EXPECT_TRUE(f.camera_name.empty());
+  // The camera model alone: no image size either.
+  write_text(path("model.yml"), replace(replace(kGood, "image_width: 640\n", ""), "image_height: 480\n", ""));
+  const IntrinsicsFile m = load_intrinsics_yaml(path("model.yml"));
+  EXPECT_FALSE(m.image_width.has_value());
+  EXPECT_FALSE(m.image_height.has_value());
+  EXPECT_EQ(m.avg_reprojection_error, 0.25);
+  expect_load_error(replace(kGood, "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n   data: "
+                                   "[ -0.1, 0.01, 0., 0., 0. ]",
+                            "distortion_coefficients: 0"),
+                    "distortion_coefficients: expected an !!opencv-matrix");
+}
+
+PinholeIntrinsics sample_intrinsics() {
+  PinholeIntrinsics in;
+  in.fx = 2431.123456789012;
+  in.fy = 2429.87654321;
+  in.s = 0.25;
+  in.cx = 1223.4567;
+  in.cy = 1025.5;
+  in.distortion = {-0.0812345678901, 0.123e-2, 1.5e-5, -2.25e-4, 0.3};
+  return in;
+}
+
+TEST_F(IntrinsicsFileTest, RosCameraInfoRoundTrip) {
+  const PinholeIntrinsics in = sample_intrinsics();
+  write_ros_camera_info_yaml(path("ros/cam.yaml"), "left_scope", in, {2448, 2050});
+  for (const auto& e : fs::directory_iterator(path("ros"))) {
+    EXPECT_EQ(e.path().filename(), "cam.yaml") << "left behind: " << e.path();
+  }
+  const std::string text = read_text(path("ros/cam.yaml"));
+  EXPECT_EQ(text.rfind("image_width: 2448\nimage_height: 2050\ncamera_name: left_scope\ncamera_matrix:\n  rows: 3\n"
+                       "  cols: 3\n  data: [2431.123456789012, 0.25, 1223.4567, 0, 2429.87654321, 1025.5, 0, 0, 1]\n"
+                       "distortion_model: plumb_bob\n",
+                       0),
+            0u)
+      << text;
+  EXPECT_NE(text.find("projection_matrix:\n  rows: 3\n  cols: 4\n  data: [2431.123456789012, 0.25, 1223.4567, 0, 0, "
+                      "2429.87654321, 1025.5, 0, 0, 0, 1, 0]\n"),
+            std::string::npos)
+      << text;
+  const IntrinsicsFile f = load_intrinsics_yaml(path("ros/cam.yaml"));
+  EXPECT_EQ(f.camera_name, "left_scope");
+  EXPECT_EQ(f.image_width, 2448);
+  EXPECT_EQ(f.image_height, 2050);
+  EXPECT_FALSE(f.avg_reprojection_error.has_value());
+  EXPECT_EQ(f.intrinsics.fx, in.fx);  // exactly: the shortest text that reads back the same
+  EXPECT_EQ(f.intrinsics.fy, in.fy);
+  EXPECT_EQ(f.intrinsics.s, in.s);
+  EXPECT_EQ(f.intrinsics.cx, in.cx);
+  EXPECT_EQ(f.intrinsics.cy, in.cy);
+  EXPECT_EQ(f.intrinsics.distortion, in.distortion);
+
+  EXPECT_THROW(write_ros_camera_info_yaml(path("bad.yaml"), "my camera", in, {2448, 2050}), Error);
+  EXPECT_THROW(write_ros_camera_info_yaml(path("bad.yaml"), "cam", in, {0, 2050}), Error);
+  PinholeIntrinsics nan = in;
+  nan.cx = std::nan("");
+  EXPECT_THROW(write_ros_camera_info_yaml(path("bad.yaml"), "cam", nan, {2448, 2050}), Error);
+  EXPECT_FALSE(fs::exists(path("bad.yaml")));
+}
+
+// As ROS camera_calibration's calibrator writes ost.yaml (numpy's layout of the matrices).
+const char* const kRosFile = R"(image_width: 640
+image_height: 480
+camera_name: narrow_stereo
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [ 423.39327,    0.     ,  321.14868,
+            0.     ,  423.49298,  236.5853 ,
+            0.     ,    0.     ,    1.     ]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [-0.313006, 0.083215, 0.000486, -0.000319, 0.000000]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [ 1.,  0.,  0.,
+          0.,  1.,  0.,
+          0.,  0.,  1.]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [ 322.98282,    0.     ,  321.51816,    0.     ,
+            0.     ,  378.02426,  239.86186,    0.     ,
+            0.     ,    0.     ,    1.     ,    0.     ]
+)";
+
+TEST_F(IntrinsicsFileTest, ReadsRosCalibratorOutput) {
+  // cv::FileStorage itself refuses this file (no %YAML:1.0 first line): hence our own reader.
+  write_text(path("ost.yaml"), kRosFile);
+  EXPECT_THROW(cv::FileStorage(path("ost.yaml").string(), cv::FileStorage::READ), cv::Exception);
+  const IntrinsicsFile f = load_intrinsics_yaml(path("ost.yaml"));
+  EXPECT_EQ(f.camera_name, "narrow_stereo");
+  EXPECT_EQ(f.image_width, 640);
+  EXPECT_EQ(f.image_height, 480);
+  EXPECT_EQ(f.intrinsics.fx, 423.39327);
+  EXPECT_EQ(f.intrinsics.fy, 423.49298);
+  EXPECT_EQ(f.intrinsics.cx, 321.14868);
+  EXPECT_EQ(f.intrinsics.cy, 236.5853);
+  EXPECT_EQ(f.intrinsics.s, 0.0);
+  const std::array<double, 5> d{-0.313006, 0.083215, 0.000486, -0.000319, 0.0};
+  EXPECT_EQ(f.intrinsics.distortion, d);
+
+  // Older files have no distortion_model (plumb_bob, as ROS assumes); comments, a document start
+  // and PyYAML's block sequences (at the key's indentation) are YAML ROS tools also read.
+  std::string older = replace(kRosFile, "distortion_model: plumb_bob\n", "");
+  older = replace(older, "image_width: 640\n", "# written by hand\n---\nimage_width: 640   # px\n");
+  older = replace(older, "  data: [-0.313006, 0.083215, 0.000486, -0.000319, 0.000000]\n",
+                  "  data:\n  - -0.313006\n  - 0.083215\n  - 0.000486\n  - -0.000319\n  - 0.0\n");
+  older = replace(older, "camera_name: narrow_stereo", "camera_name: 'scope #1'");
+  write_text(path("older.yaml"), older);
+  const IntrinsicsFile g = load_intrinsics_yaml(path("older.yaml"));
+  EXPECT_EQ(g.camera_name, "scope #1");
+  EXPECT_EQ(g.intrinsics.distortion, d);
+  EXPECT_EQ(g.intrinsics.fx, 423.39327);
+
+  // A byte order mark (some editors write one) is not part of the first key.
+  write_text(path("bom.yaml"), std::string("\xEF\xBB\xBF") + kRosFile);
+  EXPECT_EQ(load_intrinsics_yaml(path("bom.yaml")).image_width, 640);
+
+  // The same matrices in a file with OpenCV's header are read by cv::FileStorage.
+  write_text(path("headed.yml"), std::string("%YAML:1.0\n---\n") + kRosFile);
+  const IntrinsicsFile h = load_intrinsics_yaml(path("headed.yml"));
+  EXPECT_EQ(h.intrinsics.fy, 423.49298);
+  EXPECT_EQ(h.intrinsics.distortion, d);
+  EXPECT_EQ(h.camera_name, "narrow_stereo");
+}
+
+TEST_F(IntrinsicsFileTest, RosFileErrorsNameTheFileKeyAndLine) {
+  // Fisheye (and any model but plumb_bob) is refused even with five terms.
+  expect_load_error(replace(kRosFile, "distortion_model: plumb_bob", "distortion_model: equidistant"),
+                    "distortion_model: 'equidistant' is not supported (plumb_bob, or rational_polynomial");
+  expect_load_error(replace(kRosFile, "distortion_model: plumb_bob", "distortion_model: equidistant"), "(line 10)");
+  expect_load_error(replace(kRosFile, "distortion_model: plumb_bob", "distortion_model: rational_polynomial"),
+                    "distortion_coefficients: distortion_model rational_polynomial has 8 terms, got 1x5 (line 11)");
+  expect_load_error(replace(kRosFile, "  data: [-0.313006, 0.083215, 0.000486, -0.000319, 0.000000]",
+                            "  data: [-0.313006, 0.083215, 0.000486, -0.000319]"),
+                    "distortion_coefficients: data has 4 numbers, rows x cols = 1 x 5 needs 5 (line 11)");
+  expect_load_error(replace(kRosFile, "423.49298", "4x3.49298"),
+                    "camera_matrix: data: expected a number, got '4x3.49298' (line 4)");
+  expect_load_error(replace(kRosFile, "  rows: 3\n  cols: 4", "  rows: 4\n  cols: 3"),
+                    "projection_matrix: expected a 3x4 matrix, got 4x3 (line 21)");
+  expect_load_error(replace(kRosFile, "image_height: 480\n", ""), "image_height: missing while image_width is given");
+  expect_load_error(replace(kRosFile, "image_width: 640", "image_width: 640.5"),
+                    "image_width: expected an integer, got '640.5' (line 1)");
+  expect_load_error(replace(kRosFile, "camera_matrix:\n", "camera_matrix: 5\n  x:\n"),
+                    "line 5: cannot read as ROS camera_info YAML (an OpenCV FileStorage file starts with "
+                    "%YAML:1.0): unexpected indentation");
+  expect_load_error(replace(kRosFile, "camera_matrix:\n  rows: 3", "camera_matrix:\n  rows: 3\n  rows: 3"),
+                    "line 6: cannot read as ROS camera_info YAML (an OpenCV FileStorage file starts with "
+                    "%YAML:1.0): duplicate key 'rows' (first on line 5)");
+  expect_load_error(replace(kRosFile, "  cols: 5\n", "\tcols: 5\n"), "line 13: cannot read as ROS camera_info YAML");
+  expect_load_error(replace(kRosFile, "camera_matrix:\n  rows: 3\n  cols: 3\n  data: [ 423.39327,    0.     ,  321.14868,\n"
+                                      "            0.     ,  423.49298,  236.5853 ,\n"
+                                      "            0.     ,    0.     ,    1.     ]\n",
+                            ""),
+                    "camera_matrix: missing required key");
+  expect_load_error("camera_matrix: !!opencv-matrix\n  rows: 3\n", "YAML tags, anchors and aliases are not supported");
+  expect_load_error("", "line 1: cannot read as ROS camera_info YAML (an OpenCV FileStorage file starts with "
+                        "%YAML:1.0): the file is empty");
 }
 
 }  // namespace

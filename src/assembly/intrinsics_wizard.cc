@@ -1,0 +1,194 @@
+#include "assembly/intrinsics_wizard.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "calib/calibration_set.h"
+#include "calib/intrinsics_file.h"
+#include "core/error.h"
+
+namespace loupe::assembly {
+namespace {
+
+cv::Mat to_grey8(const cv::Mat& image) {
+  cv::Mat grey;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  } else if (image.channels() == 4) {
+    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  } else {
+    grey = image;
+  }
+  if (grey.depth() == CV_16U) {
+    cv::Mat g8;
+    grey.convertTo(g8, CV_8U, 1.0 / 257.0);
+    return g8;
+  }
+  if (grey.type() != CV_8UC1) throw Error("calibration wizard: frames must be 8- or 16-bit grey or BGR");
+  return grey;
+}
+
+}  // namespace
+
+void IntrinsicsWizardOptions::check() const {
+  board.check();
+  detection.check();
+  capture.check();
+  solve.check();
+  quality.check();
+}
+
+calib::BoardDetectionOptions wizard_detection_options(double square_px) {
+  calib::BoardDetectionOptions o;
+  o.find_max_side_px = 1024;
+  o.subpix_half_window = std::clamp(static_cast<int>(std::lround(square_px / 3.0)), 3, 30);
+  return o;
+}
+
+IntrinsicsWizard::IntrinsicsWizard(std::string camera, cv::Size image_size, IntrinsicsWizardOptions options)
+    : camera_(std::move(camera)),
+      image_size_(image_size),
+      options_(std::move(options)),
+      rule_(calib::inner_corner_pattern(options_.board), image_size, options_.capture) {
+  if (image_size.width <= 0 || image_size.height <= 0) throw Error("calibration wizard: the camera has no image size");
+  options_.check();
+}
+
+WizardFrame IntrinsicsWizard::feed(const hw::Frame& frame, bool force) {
+  if (frame.image.empty()) throw Error("calibration wizard: camera '" + camera_ + "' delivered an empty frame");
+  if (frame.image.size() != image_size_) {
+    throw Error("calibration wizard: camera '" + camera_ + "' delivered " + std::to_string(frame.image.cols) + " x " +
+                std::to_string(frame.image.rows) + " frames, expected " + std::to_string(image_size_.width) + " x " +
+                std::to_string(image_size_.height) + " (is an ROI set?)");
+  }
+  const cv::Mat grey = to_grey8(frame.image);
+  WizardFrame out;
+  out.detection = calib::detect_board(grey, options_.board, options_.detection);
+  out.decision = rule_.feed(frame.timestamp_s, grey, out.detection, force);
+  if (out.decision.capture) {
+    ++captured_;
+    WizardView v;
+    v.name = "view " + std::to_string(captured_);
+    v.view.name = v.name;
+    v.view.object_points = out.detection.object_points;
+    v.view.image_points = out.detection.image_points;
+    v.params = out.decision.params;
+    v.time_s = frame.timestamp_s;
+    views_.push_back(std::move(v));
+    out.captured = true;
+  }
+  return out;
+}
+
+void IntrinsicsWizard::drop(std::size_t index) {
+  if (index >= views_.size()) {
+    throw Error("calibration wizard: no view " + std::to_string(index + 1) + " (" + std::to_string(views_.size()) +
+                " kept)");
+  }
+  rule_.drop(index);
+  dropped_.emplace_back(index, views_[index]);
+  views_.erase(views_.begin() + static_cast<std::ptrdiff_t>(index));
+}
+
+bool IntrinsicsWizard::undo() {
+  if (dropped_.empty()) return false;
+  auto [index, view] = dropped_.back();
+  dropped_.pop_back();
+  index = std::min(index, views_.size());
+  views_.insert(views_.begin() + static_cast<std::ptrdiff_t>(index), view);
+  // The rule keeps its views in capture order too: rebuild it in the same order.
+  std::vector<calib::BoardViewParams> kept = rule_.kept();
+  while (!rule_.kept().empty()) rule_.drop(rule_.kept().size() - 1);
+  kept.insert(kept.begin() + static_cast<std::ptrdiff_t>(index), view.params);
+  for (const auto& p : kept) rule_.keep(p);
+  return true;
+}
+
+calib::CoverageBars IntrinsicsWizard::coverage() const {
+  std::vector<calib::BoardViewParams> params;
+  for (const auto& v : views_) params.push_back(v.params);
+  return calib::coverage_bars(params);
+}
+
+cv::Mat IntrinsicsWizard::heat_map() const {
+  std::vector<std::vector<cv::Point2f>> corners;
+  for (const auto& v : views_) corners.push_back(v.view.image_points);
+  return calib::corner_heat_map(corners, image_size_);
+}
+
+void IntrinsicsWizard::set_solve_options(const calib::IntrinsicsCalibrationOptions& solve) {
+  solve.check();
+  options_.solve = solve;
+}
+
+IntrinsicsSolve IntrinsicsWizard::solve() const {
+  if (views_.size() < 3) {
+    throw Error("calibration wizard: " + std::to_string(views_.size()) +
+                " views kept; Zhang's method needs at least 3 (capture " + std::to_string(3 - views_.size()) +
+                " more)");
+  }
+  IntrinsicsSolve s;
+  calib::IntrinsicsRun& run = s.run;
+  run.source = options_.board.describe() + " (squares " + std::to_string(options_.board.square_mm) + " mm), camera " +
+               camera_ + ", calibration wizard";
+  run.detection = options_.detection.describe(options_.board.detector);
+  run.board_size = options_.board.size;
+  run.square_mm = options_.board.square_mm;
+  for (const auto& v : views_) run.views.push_back(v.view);
+  run.options = options_.solve;
+  run.calibration = calib::calibrate_intrinsics(run.views, image_size_, run.options);
+  if (run.views.size() >= 4) {
+    try {
+      run.hold_out = calib::hold_out_check(run.views, image_size_, run.options);
+    } catch (const Error& e) {
+      run.hold_out_skipped = e.what();
+    }
+  } else {
+    run.hold_out_skipped = "needs at least 4 views (2 per half), have " + std::to_string(run.views.size());
+  }
+  s.coverage = coverage();
+  s.quality = calib::intrinsics_quality(run.calibration, options_.quality);
+  s.advice = calib::advise_intrinsics_options(s.coverage, run.calibration);
+  return s;
+}
+
+std::vector<std::filesystem::path> save_intrinsics(const IntrinsicsSolve& solve, const std::string& camera,
+                                                   const std::string& bench_name,
+                                                   const std::filesystem::path& set_file) {
+  if (!solve.quality.ready) {
+    throw Error("calibration wizard: not saved: the calibration of " + camera + " is not good enough yet (" +
+                solve.quality.reason + ")");
+  }
+  if (set_file.empty()) throw Error("calibration wizard: not saved: no calibration set file given");
+  calib::CalibrationSet set;
+  if (std::filesystem::exists(set_file)) {
+    try {
+      set = calib::load_calibration_set(set_file);
+    } catch (const Error& e) {
+      throw Error(std::string("calibration wizard: not saved: the calibration set there cannot be read, and is "
+                              "left as it is: ") +
+                  e.what());
+    }
+  } else {
+    set.bench_name = bench_name;
+  }
+  const calib::IntrinsicsCalibration& c = solve.run.calibration;
+  calib::CameraIntrinsicsEntry entry;
+  entry.intrinsics = c.intrinsics();
+  entry.image_width = c.image_size.width;
+  entry.image_height = c.image_size.height;
+  entry.avg_reprojection_error_px = c.rms_px;
+  set.camera_or_add(camera).intrinsics = entry;
+  set.created_utc.clear();  // stamped now by save
+  const std::filesystem::path dir = set_file.parent_path();
+  const std::filesystem::path opencv_file = dir / (camera + "_intrinsics.yml");
+  const std::filesystem::path ros_file = dir / (camera + "_camera_info.yaml");
+  // The side files first: if one cannot be written the set keeps its old entry.
+  calib::write_intrinsics_yaml(opencv_file, solve.run);
+  calib::write_ros_camera_info_yaml(ros_file, camera, entry.intrinsics, c.image_size);
+  calib::save_calibration_set(set, set_file);
+  return {set_file, opencv_file, ros_file};
+}
+
+}  // namespace loupe::assembly
