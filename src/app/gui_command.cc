@@ -14,6 +14,7 @@ struct GuiArgs {
   std::uint64_t seed = 1;
   double um_per_px = 3.0;
   int width = 1600, height = 1000;
+  std::string wizard;
 };
 
 void run(const GuiArgs& a) {
@@ -31,6 +32,8 @@ void run(const GuiArgs& a) {
   o.workstation.bench.procedure = a.procedure;
   o.workstation.bench.check();
   o.workstation.out_dir = a.out;
+  o.workstation.calibration_target_model = default_asset_dir() / "models" / "chessboard.glb";
+  o.wizard_camera = a.wizard;
   o.width = a.width;
   o.height = a.height;
   ui::run_gui(o);
@@ -54,6 +57,9 @@ void add_gui_command(CLI::App& app) {
   cmd->add_option("--um-per-px", args->um_per_px, "peg002: CCD-3's resolution (3 to 5 um/px)")
       ->check(CLI::Range(3.0, 5.0))
       ->capture_default_str();
+  cmd->add_option("--wizard", args->wizard,
+                  "Open the calibration wizard on this camera (Zhang's intrinsics from a chessboard; saves into "
+                  "--calibration, or OUT/calibration.yml)");
   cmd->add_option("--width", args->width, "Window width")->check(CLI::Range(640, 8192));
   cmd->add_option("--height", args->height, "Window height")->check(CLI::Range(480, 8192));
   cmd->callback([args] { run(*args); });

@@ -60,10 +60,11 @@ double chessboard_square_for(const Camera& camera, double distance_mm, double bo
   if (!(distance_mm > 0.0)) throw Error("calibration target: the distance must be > 0");
   const double mm_per_px = distance_mm / camera.pinhole().fx;
   const double wanted = board_fraction * camera.width * mm_per_px / kSquaresX;
+  // The catalogue value nearest on a log scale (1, 2, 2.5, 5 per decade).
   const double decade = std::pow(10.0, std::floor(std::log10(wanted)));
   double best = decade;
-  for (double m : {1.0, 2.0, 2.5, 5.0}) {
-    if (m * decade <= wanted) best = m * decade;
+  for (double m : {1.0, 2.0, 2.5, 5.0, 10.0}) {
+    if (std::abs(std::log(m * decade / wanted)) < std::abs(std::log(best / wanted))) best = m * decade;
   }
   return best;
 }

@@ -34,7 +34,7 @@ struct CalibrationTarget {
 CalibrationTarget chessboard_target(const std::filesystem::path& chessboard_glb, double square_mm);
 
 // The square (mm) of a target that fills about `board_fraction` of the camera's image width at
-// `distance_mm`, rounded down to a catalogue value (1, 2, 2.5, 5 times a power of ten).
+// `distance_mm`, rounded to the nearest catalogue value (1, 2, 2.5, 5 times a power of ten).
 double chessboard_square_for(const Camera& camera, double distance_mm, double board_fraction = 0.45);
 
 // Where the camera is focused (mm along its axis) and how far the target may leave that plane

@@ -437,6 +437,7 @@ void Workstation::clear_fault() {
 void Workstation::start_procedure(const std::string& name, bool step_mode) {
   enqueue(
       [this, name, step_mode] {
+        if (wizard_) throw Error("cannot start " + name + ": the calibration wizard is open (close it first)");
         if (procedure_) finish_procedure();
         if (const auto f = motion_.load()->fault()) throw Error("cannot start " + name + ": fault latched (" + *f + ")");
         if (replay_) {  // back to the live bench
@@ -535,6 +536,86 @@ bool Workstation::accept_move(const std::optional<AxisTargets>& edited) {
 
 bool Workstation::reject_move(const std::string& reason) { return gate_.reject(reason); }
 
+// ---------------------------------------------------------------------------------------------
+// The calibration wizard
+
+void Workstation::open_wizard(const std::string& camera) {
+  enqueue(
+      [this, camera] {
+        if (replay_) throw Error("calibration wizard: close the replay first");
+        std::filesystem::path set_file = bench_->calibration_file();
+        if (set_file.empty() && !options_.out_dir.empty()) set_file = options_.out_dir / "calibration.yml";
+        if (set_file.empty()) {
+          throw Error("calibration wizard: nowhere to save: start with --calibration FILE or --out DIR");
+        }
+        wizard_.reset();
+        wizard_ = std::make_unique<WorkstationWizard>(*bench_, camera, options_.calibration_target_model, set_file);
+        LOUPE_LOG(kInfo, "calibration wizard: " << camera << " (saves into " << set_file.string() << ")");
+        publish_wizard();
+      },
+      true, "calibration wizard");
+}
+
+void Workstation::close_wizard() {
+  enqueue([this] {
+    wizard_.reset();
+    std::lock_guard lock(mutex_);
+    state_.wizard.reset();
+  });
+}
+
+void Workstation::wizard_command(const std::string& what, std::function<void(WorkstationWizard&)> fn) {
+  enqueue([this, what, fn = std::move(fn)] {
+    if (!wizard_) throw Error(what + ": the calibration wizard is not open");
+    fn(*wizard_);
+    publish_wizard();
+  });
+}
+
+void Workstation::wizard_place(int suggestion) {
+  wizard_command("place", [suggestion](WorkstationWizard& w) { w.place(suggestion); });
+}
+void Workstation::wizard_auto(bool on) {
+  wizard_command("auto", [on](WorkstationWizard& w) { w.set_auto(on); });
+}
+void Workstation::wizard_capture() {
+  wizard_command("capture", [](WorkstationWizard& w) { w.capture_next(); });
+}
+void Workstation::wizard_drop(int view) {
+  wizard_command("drop", [view](WorkstationWizard& w) { w.drop(static_cast<std::size_t>(std::max(view, 0))); });
+}
+void Workstation::wizard_undo() {
+  wizard_command("undo", [](WorkstationWizard& w) { w.undo(); });
+}
+void Workstation::wizard_select(int view) {
+  wizard_command("select", [view](WorkstationWizard& w) { w.select_view(view); });
+}
+void Workstation::wizard_solve() {
+  wizard_command("calibrate", [](WorkstationWizard& w) { w.solve(); });
+}
+void Workstation::wizard_apply_advice(int index) {
+  wizard_command("apply advice", [index](WorkstationWizard& w) { w.apply_advice(static_cast<std::size_t>(std::max(index, 0))); });
+}
+void Workstation::wizard_save() {
+  wizard_command("save", [this](WorkstationWizard& w) {
+    w.save();
+    // The overlay draws through the new calibration from now on.
+    const OverlayCamera oc = bench_->overlay_camera(w.camera());
+    std::lock_guard lock(mutex_);
+    feeds_[w.camera()].calibrated = oc.calibrated;
+    feeds_[w.camera()].calibration_note = oc.note;
+    state_.calibration_file = bench_->calibration_file().string();
+  });
+}
+
+void Workstation::publish_wizard() {
+  if (!wizard_) return;
+  wizard_->poll();
+  WizardStatus s = wizard_->status();
+  std::lock_guard lock(mutex_);
+  state_.wizard = std::move(s);
+}
+
 Scene Workstation::overlay_scene() {
   Scene scene;
   run_on_worker([&](WorkstationBench&) { scene = shown_scene(); });
@@ -595,6 +676,7 @@ void Workstation::worker_main() {
       last_advance_s_ = now;
       refresh_views();
       if (live_ && !replaying_) grab_next_camera();
+      if (wizard_) publish_wizard();
       // A hardware axis's status is a round trip on its serial line: 20 times a second is plenty.
       if (bench_->bench().simulated() || now - last_axes_s_ >= 0.05) {
         publish_axes();
@@ -613,6 +695,7 @@ void Workstation::worker_main() {
     LOUPE_LOG(kError, "workstation: closing the procedure: " << e.what());
   }
   motion_ = nullptr;
+  wizard_.reset();
   replay_.reset();
   procedure_.reset();
   bench_.reset();
@@ -635,6 +718,7 @@ void Workstation::open_bench() {
     state_.cameras = b.camera_names();
     state_.procedures = bench_->procedures();
     state_.calibration_file = bench_->calibration_file().string();
+    state_.calibration_target_model = options_.calibration_target_model.string();
     for (const auto& cam : state_.cameras) {
       CameraFeedState f;
       f.camera = cam;
@@ -779,7 +863,7 @@ void Workstation::grab_next_camera() {
     cameras = state_.cameras;
   }
   if (cameras.empty()) return;
-  const std::string cam = cameras[next_camera_++ % cameras.size()];
+  const std::string cam = wizard_ ? wizard_->camera() : cameras[next_camera_++ % cameras.size()];
   {
     // A failing camera is retried once a second, not every turn.
     std::lock_guard lock(mutex_);
@@ -792,6 +876,10 @@ void Workstation::grab_next_camera() {
     const cv::Mat grey = tracking::to_grey8(frame.image, "camera '" + cam + "'");
     if (tracking_ && !procedure_active_) track(cam, grey);
     publish_frame(cam, grey, frame.frame_id);
+    if (wizard_) {
+      wizard_->on_frame(frame);
+      publish_wizard();
+    }
   } catch (const std::exception& e) {
     std::lock_guard lock(mutex_);
     CameraFeedState& f = feeds_[cam];

@@ -30,6 +30,7 @@
 #include "assembly/procedure.h"
 #include "assembly/view_window.h"
 #include "assembly/workstation_bench.h"
+#include "assembly/workstation_wizard.h"
 #include "core/log.h"
 #include "hw/bench.h"
 #include "render/renderer.h"
@@ -147,6 +148,9 @@ struct WorkstationState {
   std::map<std::string, TrackStatus> track;  // by camera, while Track is on
   // The last click (first) and shift-click (second) measurements.
   std::optional<PointMeasurement> first_point, second_point;
+  // The calibration wizard, while it is open (its camera is the only one grabbed then).
+  std::optional<WizardStatus> wizard;
+  std::string calibration_target_model;  // the chessboard the wizard uses
 };
 
 struct LogLine {
@@ -161,6 +165,9 @@ struct WorkstationOptions {
   cv::Size default_view{640, 536};
   bool live = true;  // grab the cameras when no procedure runs
   int log_lines = 500;
+  // The calibration wizard's chessboard (assets/models/chessboard.glb); the wizard saves into the
+  // bench's calibration set, or out_dir/calibration.yml when it has none.
+  std::filesystem::path calibration_target_model;
 };
 
 class Workstation {
@@ -222,6 +229,21 @@ class Workstation {
   void replay_step(int delta);  // to the next (+1) or an earlier (-1) frame
   void close_replay();
 
+  // The calibration wizard, step 1 (intrinsics) for one pinhole camera: while it is open only
+  // that camera is grabbed, and procedures are refused. Refusals and failures become
+  // state().message (and state().wizard->error for a solve).
+  void open_wizard(const std::string& camera);
+  void close_wizard();
+  void wizard_place(int suggestion);  // simulated bench: hold the target at a suggested pose
+  void wizard_auto(bool on);          // simulated bench: every suggested pose, each once captured
+  void wizard_capture();              // keep the next frame's board (skips stillness, similarity)
+  void wizard_drop(int view);
+  void wizard_undo();
+  void wizard_select(int view);
+  void wizard_solve();
+  void wizard_apply_advice(int index);
+  void wizard_save();
+
   // The scene the overlay draws now (tracked parts where they were registered); waits for the
   // worker (for tests and tools).
   Scene overlay_scene();
@@ -265,6 +287,9 @@ class Workstation {
   std::unique_ptr<tracking::RayCaster> ray_caster_;
   struct Replay;
   std::unique_ptr<Replay> replay_;
+  std::unique_ptr<WorkstationWizard> wizard_;
+  void publish_wizard();
+  void wizard_command(const std::string& what, std::function<void(WorkstationWizard&)> fn);
   void show_replay_frame(int index);
   std::optional<std::map<std::string, double>> shown_positions_;  // replay: the recorded targets
   // Track: per tracked model, the world-frame correction registered * nominal^-1, applied to it

@@ -78,8 +78,11 @@ class WorkstationBench {
   const std::optional<calib::CalibrationSet>& calibration() const { return calibration_; }
   const std::filesystem::path& calibration_file() const { return calibration_file_; }
 
- protected:
+  // Reads the calibration set (at the start, and again after the wizard saved into it); throws
+  // loupe::Error naming the file and key, leaving the one loaded before.
   void load_calibration(const std::filesystem::path& file);
+
+ protected:
   std::optional<calib::CalibrationSet> calibration_;
   std::filesystem::path calibration_file_;
 };

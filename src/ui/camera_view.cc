@@ -64,6 +64,9 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, const as
     return readout;
   }
   const float fit = std::min(vw / iw, vh / ih);
+  // A view left at "fit" follows its region when the layout changes (the wizard shows one camera).
+  if (zoom_ > 0 && std::abs(zoom_ - fitted_) < 1e-6f && std::abs(fit - fitted_) > 1e-6f) zoom_ = 0;
+  fitted_ = fit;
   if (zoom_ <= 0) {
     zoom_ = fit;
     centre_u_ = iw / 2;
@@ -144,6 +147,21 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, const as
       if (f.found) {
         dl->AddLine(to_screen(f.found_p1.x() + 0.5, f.found_p1.y() + 0.5), to_screen(f.found_p2.x() + 0.5, f.found_p2.y() + 0.5),
                     IM_COL32(40, 220, 255, 230), 2.0f);
+      }
+    }
+  }
+  // The calibration wizard: the board's corners found in the last frame (green when it was kept,
+  // amber when refused) and the selected view's residual vectors, 100 times their length.
+  if (st.wizard && st.wizard->camera == camera_) {
+    const auto& w = *st.wizard;
+    const ImU32 colour = w.refusal.empty() ? IM_COL32(60, 230, 90, 255) : IM_COL32(255, 190, 40, 255);
+    for (const auto& c : w.corners) dl->AddCircle(to_screen(c.x + 0.5, c.y + 0.5), 3.0f, colour, 8, 1.5f);
+    if (w.solve && w.selected_view >= 0 && w.selected_view < static_cast<int>(w.solve->residuals.size())) {
+      for (const auto& [at, r] : w.solve->residuals[static_cast<std::size_t>(w.selected_view)]) {
+        const ImVec2 a = to_screen(at.x + 0.5, at.y + 0.5);
+        const ImVec2 b = to_screen(at.x + 0.5 + 100.0 * r.x, at.y + 0.5 + 100.0 * r.y);
+        dl->AddLine(a, b, IM_COL32(255, 80, 255, 255), 1.5f);
+        dl->AddCircleFilled(a, 2.0f, IM_COL32(255, 80, 255, 255));
       }
     }
   }

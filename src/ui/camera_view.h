@@ -33,6 +33,7 @@ class CameraView {
  private:
   std::string camera_;
   float zoom_ = 0;       // 0: fit at the next draw
+  float fitted_ = 0;     // the fit zoom of the last draw
   double centre_u_ = 0, centre_v_ = 0;  // pixel-edge coordinates of the view's centre
 };
 

@@ -37,6 +37,8 @@ GuiApp::GuiApp(GuiOptions options) : options_(std::move(options)) {
   ImGui_ImplOpenGL3_Init("#version 410 core");
   workstation_ = std::make_unique<assembly::Workstation>(options_.workstation);
   ui_ = std::make_unique<WorkstationWindow>(*workstation_);
+  // Queued: the worker carries it out once the bench is open.
+  if (!options_.wizard_camera.empty()) workstation_->open_wizard(options_.wizard_camera);
 }
 
 GuiApp::~GuiApp() {

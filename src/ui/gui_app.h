@@ -22,6 +22,7 @@ struct GuiOptions {
   // 20 ms of Mesa's rasteriser and the X server (bench/gui_frame_bench.cc): 30 Hz leaves the
   // other core to the worker that forms the camera images.
   double max_fps = 30.0;
+  std::string wizard_camera;  // open the calibration wizard on this camera at the start
 };
 
 // Throws loupe::Error naming DISPLAY and xvfb-run when there is no display to open a window on.

@@ -14,7 +14,7 @@ namespace {
 constexpr float kSideWidth = 430.0f;
 constexpr float kLogHeight = 170.0f;
 constexpr float kStatusHeight = 26.0f;
-constexpr float kReplayHeight = 150.0f;
+constexpr float kReplayHeight = 235.0f;  // the replay and the calibration wizard's start
 constexpr ImGuiWindowFlags kPaneFlags =
     ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings;
 
@@ -139,8 +139,13 @@ void WorkstationWindow::draw_views(const assembly::WorkstationState& s, float x,
   if (s.first_point && s.second_point && s.first_point->hit && s.second_point->hit) {
     ImGui::Text("|AB| = %.2f um", 1000.0 * (s.second_point->world_mm - s.first_point->world_mm).norm());
   }
+  // While the wizard runs only its camera is grabbed: it gets the whole area.
+  std::vector<CameraView*> shown;
+  for (auto& v : views_) {
+    if (!s.wizard || v.camera() == s.wizard->camera) shown.push_back(&v);
+  }
   // A grid of views: as many columns as fit the cameras best.
-  const int n = static_cast<int>(views_.size());
+  const int n = static_cast<int>(shown.size());
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   int best_cols = 1;
   float best = 0;
@@ -158,7 +163,7 @@ void WorkstationWindow::draw_views(const assembly::WorkstationState& s, float x,
   readout_.reset();
   for (int i = 0; i < n; ++i) {
     if (i % best_cols != 0) ImGui::SameLine();
-    if (auto r = views_[i].draw(ws_, s, textures_, rects_, opacity_, cw, ch)) {
+    if (auto r = shown[static_cast<std::size_t>(i)]->draw(ws_, s, textures_, rects_, opacity_, cw, ch)) {
       readout_ = r;
       jog_camera_ = r->camera;  // the keyboard jog follows the view under the cursor
     }
@@ -170,12 +175,16 @@ void WorkstationWindow::draw_side(const assembly::WorkstationState& s, float x, 
   place(x, y, w, h);
   ImGui::Begin("Bench", nullptr, kPaneFlags | ImGuiWindowFlags_NoScrollbar);
   draw_estop(s);
-  if (s.ready) {
+  if (s.ready && s.wizard) {
+    ImGui::BeginChild("wizard", ImVec2(-1, -1), true);
+    draw_wizard(s);
+    ImGui::EndChild();
+  } else if (s.ready) {
     // Stages above, the procedure below, each scrolling on its own so that the pending move's
     // buttons stay in sight whatever the number of axes.
     const float avail = ImGui::GetContentRegionAvail().y;
     ImGui::TextDisabled("Stages");
-    ImGui::BeginChild("stages", ImVec2(-1, 0.42f * avail), true);
+    ImGui::BeginChild("stages", ImVec2(-1, 0.38f * avail), true);
     draw_stages(s);
     ImGui::EndChild();
     ImGui::TextDisabled("Procedure");
@@ -184,6 +193,8 @@ void WorkstationWindow::draw_side(const assembly::WorkstationState& s, float x, 
     ImGui::EndChild();
     ImGui::BeginChild("replay", ImVec2(-1, -1), true);
     draw_replay(s);
+    ImGui::Separator();
+    draw_wizard_start(s);
     ImGui::EndChild();
   }
   ImGui::End();

@@ -38,6 +38,8 @@ class WorkstationWindow {
   void draw_pending(const assembly::ProcedureStatus& p, const assembly::WorkstationState& s);
   void draw_plots(const assembly::ProcedureStatus& p);
   void draw_replay(const assembly::WorkstationState& s);
+  void draw_wizard_start(const assembly::WorkstationState& s);  // wizard_pane.cc
+  void draw_wizard(const assembly::WorkstationState& s);
   void draw_log(float x, float y, float w, float h);
   void draw_status(const assembly::WorkstationState& s, float x, float y, float w, float h);
   bool button(const char* label, const std::string& id, float width = 0);
@@ -57,6 +59,7 @@ class WorkstationWindow {
   std::string advanced_after_;  // the finished run the choice last moved on from
   int log_level_ = 1;  // info
   std::string replay_folder_;
+  std::string wizard_camera_;
   std::optional<PixelReadout> readout_;
   std::string jog_camera_, jog_stage_;  // the keyboard jog's view and stage
   std::deque<double> frame_ms_;

@@ -16,6 +16,7 @@
 #include "hw/simulated_bench.h"
 #include "assembly/alignment_truth.h"
 #include "assembly/peg002_procedure.h"
+#include "calib/calibration_set.h"
 
 namespace loupe::ui {
 namespace {
@@ -231,6 +232,74 @@ TEST_F(GuiOnPaper000Bench, JacobiansThenAlign000InStepModeToTheInsertion) {
     EXPECT_LT(e.orientation_error_deg(), 0.2);
     EXPECT_FALSE(sim.world().contact()) << *sim.world().contact();
   });
+}
+
+}  // namespace
+}  // namespace loupe::ui
+
+namespace loupe::ui {
+namespace {
+
+class GuiWizard : public Gui {
+ protected:
+  void adjust(GuiOptions& o) const override {
+    o.workstation.calibration_target_model = source_dir() / "assets/models/chessboard.glb";
+  }
+};
+
+// The calibration wizard's step 1 from the window alone: open it on CCD-3, let the simulated
+// holder show the chessboard at every suggested pose (Auto), calibrate, apply the advice until the
+// light is green, look at one view's residuals, save; against the simulated camera's truth.
+TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
+  click("wizard_open");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard.has_value(); }, 30)) << ws().state().message;
+  EXPECT_EQ(ws().state().wizard->camera, "CCD-3");
+  click("wizard_solve");  // too early: refused with the reason
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().message.find("needs at least 3") != std::string::npos; }, 30))
+      << ws().state().message;
+  click("wizard_auto");
+  ASSERT_TRUE(app_->run_until([&] {
+    const auto& w = ws().state().wizard;
+    return w && !w->auto_place && w->views.size() >= 10;
+  }, 300)) << ws().state().wizard->decision;
+  app_->screenshot(artifact("gui_wizard_captured.png"));
+  EXPECT_GE(ws().state().wizard->views.size(), 12u);
+
+  click("wizard_solve");
+  auto solved = [&] {
+    const auto& w = ws().state().wizard;
+    return w && w->solve && !w->solving;
+  };
+  ASSERT_TRUE(app_->run_until(solved, 120));
+  for (int round = 0; round < 5 && !ws().state().wizard->solve->ready; ++round) {
+    ASSERT_FALSE(ws().state().wizard->solve->advice.empty()) << ws().state().wizard->solve->reason;
+    const std::string before = ws().state().wizard->solve->options;
+    click("wizard_advice:0");
+    ASSERT_TRUE(app_->run_until([&] { return solved() && ws().state().wizard->solve->options != before; }, 120));
+  }
+  const assembly::WizardSolveShown r = *ws().state().wizard->solve;
+  ASSERT_TRUE(r.ready) << r.reason;
+  click("wizard_view:0");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard->selected_view == 0; }, 10));
+  app_->screenshot(artifact("gui_wizard_solved.png"));
+
+  click("wizard_save");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard->saved.empty(); }, 30)) << ws().state().message;
+  const calib::CalibrationSet set = calib::load_calibration_set(out_ / "calibration.yml");
+  const auto& k = set.camera("CCD-3").intrinsics->intrinsics;
+  Camera truth;
+  ws().run_on_worker([&](assembly::WorkstationBench& b) {
+    truth = dynamic_cast<const hw::SimulatedBench&>(b.bench()).world().true_camera("CCD-3");
+  });
+  std::printf("window: fx %.1f (truth %.1f), fy %.1f (%.1f), cx %.1f (%.1f), cy %.1f (%.1f), RMS %.3f px, %s\n", k.fx,
+              truth.pinhole().fx, k.fy, truth.pinhole().fy, k.cx, truth.pinhole().cx, k.cy, truth.pinhole().cy, r.rms_px,
+              r.options.c_str());
+  // fx, fy: see tests/assembly/gl/intrinsics_wizard_test.cc for why 1 % and not 0.5 % here.
+  EXPECT_NEAR(k.fx / truth.pinhole().fx, 1.0, 0.01);
+  EXPECT_NEAR(k.fy / truth.pinhole().fy, 1.0, 0.01);
+  EXPECT_TRUE(ws().feed("CCD-3").calibrated) << "the overlay draws through the new calibration";
+  click("wizard_close");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 10));
 }
 
 }  // namespace

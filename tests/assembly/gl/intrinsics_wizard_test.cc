@@ -114,10 +114,10 @@ TEST(IntrinsicsWizard, CalibratesCcd3FromImagedBoardViewsWithinTheTruth) {
               100 * (c.camera_matrix(1, 1) / t.fy - 1), c.camera_matrix(0, 2), c.std_deviations.cx, t.cx,
               c.camera_matrix(1, 2), c.std_deviations.cy, t.cy);
   EXPECT_TRUE(s.quality.ready) << s.quality.reason;
-  // Measured at 3 um/px: fx +0.69 %, fy +0.63 % (the target is 0.5 %). Within the depth of
-  // field the board tilts little (the Skew bar reaches a third), so perspective, which separates
-  // the focal length from the distance, is weak; the corners themselves are within 0.1 px of the
-  // truth.
+  // Measured at 3 um/px (seed 1): fx +0.58 %, fy +0.58 % (the target is 0.5 %). Within
+  // the depth of field the board tilts little (the Skew bar reaches a third), so perspective, which
+  // separates the focal length from the distance, is weak; the corners themselves are within
+  // 0.07 px of the truth.
   EXPECT_NEAR(c.camera_matrix(0, 0) / t.fx, 1.0, 0.01);
   EXPECT_NEAR(c.camera_matrix(1, 1) / t.fy, 1.0, 0.01);
   // The principal point is what these views pin down least: free, it must lie within the interval
