@@ -117,6 +117,70 @@ cv::Mat IntrinsicsWizard::heat_map() const {
   return calib::corner_heat_map(corners, image_size_);
 }
 
+nlohmann::json IntrinsicsWizard::views_json() const {
+  nlohmann::json j;
+  j["camera"] = camera_;
+  j["image_size"] = {image_size_.width, image_size_.height};
+  j["board"] = {{"inner_corners", {options_.board.size.width, options_.board.size.height}},
+                {"square_mm", options_.board.square_mm}};
+  j["captured"] = captured_;
+  j["views"] = nlohmann::json::array();
+  for (const auto& v : views_) {
+    nlohmann::json jv;
+    jv["name"] = v.name;
+    jv["time_s"] = v.time_s;
+    jv["params"] = {v.params.x, v.params.y, v.params.size, v.params.skew};
+    nlohmann::json obj = nlohmann::json::array(), img = nlohmann::json::array();
+    for (const auto& p : v.view.object_points) obj.push_back({p.x, p.y, p.z});
+    for (const auto& p : v.view.image_points) img.push_back({p.x, p.y});
+    jv["object_points_mm"] = obj;
+    jv["image_points_px"] = img;
+    j["views"].push_back(jv);
+  }
+  return j;
+}
+
+void IntrinsicsWizard::restore(const nlohmann::json& j, const std::string& where) {
+  auto fail = [&](const std::string& what) -> void { throw Error(where + ": " + what); };
+  try {
+    if (j.at("camera").get<std::string>() != camera_) fail("camera: views of another camera");
+    if (j.at("image_size").at(0).get<int>() != image_size_.width || j.at("image_size").at(1).get<int>() != image_size_.height) {
+      fail("image_size: views of another image size");
+    }
+    const auto& b = j.at("board");
+    if (b.at("inner_corners").at(0).get<int>() != options_.board.size.width ||
+        b.at("inner_corners").at(1).get<int>() != options_.board.size.height ||
+        std::abs(b.at("square_mm").get<double>() - options_.board.square_mm) > 1e-9) {
+      fail("board: views of another board");
+    }
+    std::vector<WizardView> views;
+    calib::CaptureRule rule(calib::inner_corner_pattern(options_.board), image_size_, options_.capture);
+    for (const auto& jv : j.at("views")) {
+      WizardView v;
+      v.name = jv.at("name").get<std::string>();
+      v.view.name = v.name;
+      v.time_s = jv.at("time_s").get<double>();
+      const auto& p = jv.at("params");
+      v.params = {p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>(), p.at(3).get<double>()};
+      for (const auto& o : jv.at("object_points_mm")) {
+        v.view.object_points.emplace_back(o.at(0).get<float>(), o.at(1).get<float>(), o.at(2).get<float>());
+      }
+      for (const auto& o : jv.at("image_points_px")) v.view.image_points.emplace_back(o.at(0).get<float>(), o.at(1).get<float>());
+      if (v.view.object_points.size() != v.view.image_points.size() || v.view.image_points.size() < 4) {
+        fail("views: " + v.name + ": object and image points differ in count, or fewer than 4");
+      }
+      rule.keep(v.params);
+      views.push_back(std::move(v));
+    }
+    views_ = std::move(views);
+    rule_ = std::move(rule);
+    dropped_.clear();
+    captured_ = std::max(j.value("captured", 0), static_cast<int>(views_.size()));
+  } catch (const nlohmann::json::exception& e) {
+    fail(std::string("malformed: ") + e.what());
+  }
+}
+
 void IntrinsicsWizard::set_solve_options(const calib::IntrinsicsCalibrationOptions& solve) {
   solve.check();
   options_.solve = solve;

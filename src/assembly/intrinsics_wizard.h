@@ -20,6 +20,7 @@
 #include "calib/intrinsics_calibration.h"
 #include "calib/intrinsics_quality.h"
 #include "hw/frame.h"
+#include <nlohmann/json.hpp>
 
 namespace loupe::assembly {
 
@@ -76,6 +77,12 @@ class IntrinsicsWizard {
   bool undo();
   calib::CoverageBars coverage() const;
   cv::Mat heat_map() const;  // CV_32S kHeatMapCells x kHeatMapCells corner counts
+
+  // The kept views as JSON (board, image size, every view's points and params), and back: an
+  // unfinished calibration resumes where it stopped. restore() throws loupe::Error naming `where`
+  // and the key when the JSON is malformed or for another board or image size, keeping the views.
+  nlohmann::json views_json() const;
+  void restore(const nlohmann::json& j, const std::string& where);
 
   void set_solve_options(const calib::IntrinsicsCalibrationOptions& solve);
   // Zhang on the kept views with the current solve options, and how good it is. Throws

@@ -2,8 +2,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 
 #include "core/error.h"
+#include "core/json_reader.h"
 #include "core/log.h"
 #include "hw/simulated_bench.h"
 
@@ -75,6 +77,36 @@ WorkstationWizard::WorkstationWizard(WorkstationBench& bench, const std::string&
   shown_.set_file = set_file_.string();
   shown_.decision = holder_ ? "place the target (Place, or Auto for every suggested pose)"
                             : "hold the " + shown_.board + " in view, still, at the focus";
+  // An unfinished calibration of this camera resumes; one that cannot be read is set aside.
+  const std::filesystem::path views = views_file();
+  if (std::filesystem::exists(views)) {
+    try {
+      std::ifstream in(views);
+      wizard_.restore(nlohmann::json::parse(in), views.string());
+      shown_.decision = "resumed " + std::to_string(wizard_.views().size()) + " views kept before (" + views.string() + ")";
+      LOUPE_LOG(kInfo, "calibration wizard: " << camera << ": " << shown_.decision);
+    } catch (const std::exception& e) {
+      const std::filesystem::path aside = views.string() + ".unreadable";
+      std::error_code ec;
+      std::filesystem::rename(views, aside, ec);
+      shown_.error = std::string("the views kept before could not be resumed (moved to ") + aside.string() + "): " + e.what();
+      LOUPE_LOG(kWarn, "calibration wizard: " << shown_.error);
+    }
+  }
+}
+
+std::filesystem::path WorkstationWizard::views_file() const {
+  return set_file_.parent_path() / "wizard" / (wizard_.camera() + "_views.json");
+}
+
+void WorkstationWizard::keep_views() {
+  try {
+    std::filesystem::create_directories(views_file().parent_path());
+    write_file_atomically(views_file(), wizard_.views_json().dump(1));
+  } catch (const std::exception& e) {
+    shown_.error = std::string("the kept views could not be written: ") + e.what();
+    LOUPE_LOG(kWarn, "calibration wizard: " << shown_.error);
+  }
 }
 
 WorkstationWizard::~WorkstationWizard() {
@@ -91,6 +123,7 @@ void WorkstationWizard::on_frame(const hw::Frame& frame) {
   shown_.decision = f.decision.message;
   if (f.captured) {
     LOUPE_LOG(kInfo, "calibration wizard: " << wizard_.camera() << ": " << f.decision.message);
+    keep_views();
     if (auto_ && holder_) {
       if (suggestion_ + 1 < static_cast<int>(suggestions_.size())) {
         place(suggestion_ + 1);
@@ -191,12 +224,14 @@ void WorkstationWizard::set_auto(bool on) {
 
 void WorkstationWizard::drop(std::size_t index) {
   wizard_.drop(index);
+  keep_views();
   solved_.reset();
   shown_.selected_view = -1;
 }
 
 void WorkstationWizard::undo() {
   if (!wizard_.undo()) throw Error("calibration wizard: nothing to undo");
+  keep_views();
   solved_.reset();
 }
 
@@ -226,6 +261,8 @@ std::vector<std::filesystem::path> WorkstationWizard::save() {
   }
   const auto files = save_intrinsics(*solved_, wizard_.camera(), bench_.config().name, set_file_);
   shown_.saved = files.front().string();
+  std::error_code ec;
+  std::filesystem::remove(views_file(), ec);  // finished: nothing to resume
   bench_.load_calibration(set_file_);
   LOUPE_LOG(kInfo, "calibration wizard: " << wizard_.camera() << ": saved into " << set_file_.string());
   return files;

@@ -84,6 +84,9 @@ class WorkstationWizard {
   void apply_advice(std::size_t index);
   // Writes the last solve into the set; throws loupe::Error with the reason (nothing written).
   std::vector<std::filesystem::path> save();
+  // Where the kept views wait between sessions: <set folder>/wizard/<camera>_views.json, written
+  // after every change and removed by a save; opening the wizard again resumes from it.
+  std::filesystem::path views_file() const;
 
  private:
   struct Setup;
@@ -103,6 +106,7 @@ class WorkstationWizard {
   WizardStatus shown_;
   std::future<IntrinsicsSolve> pending_;
   std::optional<IntrinsicsSolve> solved_;
+  void keep_views();  // writes views_file()
 };
 
 }  // namespace loupe::assembly

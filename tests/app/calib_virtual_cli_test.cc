@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "app/run_loupe.h"
+#include "calib/intrinsics_file.h"
 #include "calib/line_pairs.h"
 #include "calib/virtual_line_model.h"
 #include "core/units.h"
@@ -108,6 +109,28 @@ TEST_F(CalibVirtualCli, CalibratesFromTheLinearInitialisationAndFromAGivenStart)
   ASSERT_EQ(j["stages"].size(), 4u);
   EXPECT_EQ(j["stages"][3]["name"], "full");
   EXPECT_LT(j["residual_px"].get<double>(), 1e-4);
+}
+
+// An OpenCV-style intrinsics file with only the image size, K and the distortion (no
+// avg_reprojection_error, as other tools write them) and a ROS camera_info file both serve.
+TEST_F(CalibVirtualCli, TakesMinimalOpenCvAndRosIntrinsicsFiles) {
+  const std::string file = write_pairs(pairs());
+  {
+    cv::FileStorage fsw((dir_ / "k.yml").string(), cv::FileStorage::WRITE);
+    fsw << "image_width" << 2448 << "image_height" << 2050;
+    fsw << "camera_matrix" << (cv::Mat_<double>(3, 3) << 15000, 0, 1231.7, 0, 15010, 1018.2, 0, 0, 1);
+    fsw << "distortion_coefficients" << (cv::Mat_<double>(5, 1) << 0, 0, 0, 0, 0);
+  }
+  auto r = testing::run_loupe(args(file));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NEAR(output()["psi"]["alpha_deg"].get<double>(), 45.2, 1e-4);
+
+  calib::write_ros_camera_info_yaml(dir_ / "camera_info.yaml", "CCD-3",
+                                    calib::load_intrinsics_yaml(dir_ / "k.yml").intrinsics, cv::Size(2448, 2050));
+  r = testing::run_loupe("calib virtual --pairs '" + file + "' --intrinsics '" + (dir_ / "camera_info.yaml").string() +
+                         "' --out '" + (dir_ / "out.json").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NEAR(output()["psi"]["alpha_deg"].get<double>(), 45.2, 1e-4);
 }
 
 TEST_F(CalibVirtualCli, FewerThanFourPairsFail) {

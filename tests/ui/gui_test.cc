@@ -249,7 +249,9 @@ class GuiWizard : public Gui {
 
 // The calibration wizard's step 1 from the window alone: open it on CCD-3, let the simulated
 // holder show the chessboard at every suggested pose (Auto), calibrate, apply the advice until the
-// light is green, look at one view's residuals, save; against the simulated camera's truth.
+// light is green, look at one view's residuals, save; against the simulated camera's truth. On
+// the way: a solve with no views is refused, a procedure is refused while the wizard is open, and
+// the views kept resume after the wizard is closed and opened again.
 TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
   click("wizard_open");
   ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard.has_value(); }, 30)) << ws().state().message;
@@ -263,7 +265,19 @@ TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
     return w && !w->auto_place && w->views.size() >= 10;
   }, 300)) << ws().state().wizard->decision;
   app_->screenshot(artifact("gui_wizard_captured.png"));
-  EXPECT_GE(ws().state().wizard->views.size(), 12u);
+  const std::size_t kept = ws().state().wizard->views.size();
+  EXPECT_GE(kept, 12u);
+  // No procedure while the wizard has the bench.
+  ws().start_procedure(ws().state().procedures.front(), false);
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().message.find("wizard is open") != std::string::npos; }, 30))
+      << ws().state().message;
+  // Closed and opened again, the unfinished calibration resumes with its views.
+  click("wizard_close");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 10));
+  click("wizard_open");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard.has_value(); }, 30)) << ws().state().message;
+  EXPECT_EQ(ws().state().wizard->views.size(), kept);
+  EXPECT_NE(ws().state().wizard->decision.find("resumed"), std::string::npos) << ws().state().wizard->decision;
 
   click("wizard_solve");
   auto solved = [&] {
@@ -298,6 +312,7 @@ TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
   EXPECT_NEAR(k.fx / truth.pinhole().fx, 1.0, 0.01);
   EXPECT_NEAR(k.fy / truth.pinhole().fy, 1.0, 0.01);
   EXPECT_TRUE(ws().feed("CCD-3").calibrated) << "the overlay draws through the new calibration";
+  EXPECT_FALSE(std::filesystem::exists(out_ / "wizard" / "CCD-3_views.json")) << "a finished calibration is not resumed";
   click("wizard_close");
   ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 10));
 }
