@@ -47,21 +47,7 @@ std::string fixed(double v, int digits) {
 calib::CalibrationSet calibration_set_of(const assembly::JacobianCalibrationResult& r, const std::string& bench_name) {
   calib::CalibrationSet set;
   set.bench_name = bench_name;
-  calib::ImageJacobiansEntry j;
-  j.J1 = r.j1;
-  j.J1_rms_residual_rad = r.j1_fit.rms_residual;
-  j.J1_samples = r.j1_fit.samples_fitted;
-  j.J2 = r.j2;
-  j.J2_rms_residual_px = r.j2_fit.rms_residual;
-  j.J2_samples = r.j2_fit.samples_fitted;
-  j.J3 = r.j3;
-  j.J3_rms_residual_px = r.j3_fit.rms_residual;
-  j.J3_samples = r.j3_fit.samples_fitted;
-  if (r.v2) j.V2 = *r.v2;
-  if (r.v3) j.V3 = *r.v3;
-  if (r.v2_prime) j.V2_prime = *r.v2_prime;
-  if (r.v3_prime) j.V3_prime = *r.v3_prime;
-  set.jacobians = j;
+  set.jacobians = assembly::jacobians_entry(r);
   return set;
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "assembly/calibration_set_update.h"
 #include "calib/calibration_set.h"
 #include "calib/intrinsics_file.h"
 #include "core/error.h"
@@ -224,34 +225,25 @@ std::vector<std::filesystem::path> save_intrinsics(const IntrinsicsSolve& solve,
     throw Error("calibration wizard: not saved: the calibration of " + camera + " is not good enough yet (" +
                 solve.quality.reason + ")");
   }
-  if (set_file.empty()) throw Error("calibration wizard: not saved: no calibration set file given");
-  calib::CalibrationSet set;
-  if (std::filesystem::exists(set_file)) {
-    try {
-      set = calib::load_calibration_set(set_file);
-    } catch (const Error& e) {
-      throw Error(std::string("calibration wizard: not saved: the calibration set there cannot be read, and is "
-                              "left as it is: ") +
-                  e.what());
-    }
-  } else {
-    set.bench_name = bench_name;
-  }
   const calib::IntrinsicsCalibration& c = solve.run.calibration;
   calib::CameraIntrinsicsEntry entry;
   entry.intrinsics = c.intrinsics();
   entry.image_width = c.image_size.width;
   entry.image_height = c.image_size.height;
   entry.avg_reprojection_error_px = c.rms_px;
-  set.camera_or_add(camera).intrinsics = entry;
-  set.created_utc.clear();  // stamped now by save
   const std::filesystem::path dir = set_file.parent_path();
   const std::filesystem::path opencv_file = dir / (camera + "_intrinsics.yml");
   const std::filesystem::path ros_file = dir / (camera + "_camera_info.yaml");
-  // The side files first: if one cannot be written the set keeps its old entry.
-  calib::write_intrinsics_yaml(opencv_file, solve.run);
-  calib::write_ros_camera_info_yaml(ros_file, camera, entry.intrinsics, c.image_size);
-  calib::save_calibration_set(set, set_file);
+  try {
+    update_calibration_set(set_file, bench_name, [&](calib::CalibrationSet& set) {
+      // The side files first: if one cannot be written the set keeps its old entry.
+      calib::write_intrinsics_yaml(opencv_file, solve.run);
+      calib::write_ros_camera_info_yaml(ros_file, camera, entry.intrinsics, c.image_size);
+      set.camera_or_add(camera).intrinsics = entry;
+    });
+  } catch (const Error& e) {
+    throw Error(std::string("calibration wizard: ") + e.what());
+  }
   return {set_file, opencv_file, ros_file};
 }
 

@@ -1,7 +1,9 @@
 #include "assembly/jacobian_calibration_run.h"
 #include "assembly/silhouette_pair.h"
 
+#include <Eigen/SVD>
 #include <cmath>
+#include <limits>
 
 #include "calib/optical_axes.h"
 #include "core/error.h"
@@ -320,6 +322,32 @@ const JacobianCalibrationResult& JacobianCalibrationRun::result() const {
                 (reason().empty() ? "" : ": " + reason()) + ")");
   }
   return result_;
+}
+
+calib::ImageJacobiansEntry jacobians_entry(const JacobianCalibrationResult& r) {
+  calib::ImageJacobiansEntry j;
+  j.J1 = r.j1;
+  j.J1_rms_residual_rad = r.j1_fit.rms_residual;
+  j.J1_samples = r.j1_fit.samples_fitted;
+  j.J2 = r.j2;
+  j.J2_rms_residual_px = r.j2_fit.rms_residual;
+  j.J2_samples = r.j2_fit.samples_fitted;
+  j.J3 = r.j3;
+  j.J3_rms_residual_px = r.j3_fit.rms_residual;
+  j.J3_samples = r.j3_fit.samples_fitted;
+  if (r.v2) j.V2 = *r.v2;
+  if (r.v3) j.V3 = *r.v3;
+  if (r.v2_prime) j.V2_prime = *r.v2_prime;
+  if (r.v3_prime) j.V3_prime = *r.v3_prime;
+  return j;
+}
+
+JacobianConditioning jacobian_conditioning(const JacobianCalibrationResult& r) {
+  auto condition = [](const Eigen::MatrixXd& m) {
+    const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(m).singularValues();
+    return s.size() == 0 || s(s.size() - 1) <= 0 ? std::numeric_limits<double>::infinity() : s(0) / s(s.size() - 1);
+  };
+  return {condition(r.j1), condition(r.j3)};
 }
 
 }  // namespace loupe::assembly

@@ -30,6 +30,7 @@
 #include "assembly/paper000_features.h"
 #include "assembly/prediction_shift.h"
 #include "assembly/procedure.h"
+#include "calib/calibration_set.h"
 #include "calib/image_jacobians.h"
 #include "core/units.h"
 #include "hw/bench.h"
@@ -81,6 +82,16 @@ struct JacobianCalibrationResult {
   std::map<std::string, PredictionShift> shifts;
   std::vector<std::string> lines_not_found;  // "L_b1 (C1) at move 3: ...", every miss listed
 };
+
+// The calibration set's entry for a run's result (the matrices, their fits' residuals and sample
+// counts, the optical axes where defined).
+calib::ImageJacobiansEntry jacobians_entry(const JacobianCalibrationResult& result);
+// Condition numbers (largest / smallest singular value) of J1 and J3: how well the image changes
+// pin down each axis's move (1: evenly; large: an axis the cameras hardly see).
+struct JacobianConditioning {
+  double j1 = 0.0, j3 = 0.0;
+};
+JacobianConditioning jacobian_conditioning(const JacobianCalibrationResult& result);
 
 class JacobianCalibrationRun : public Procedure {
  public:

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include "assembly/calibration_set_update.h"
 #include "core/error.h"
 #include "core/log_observer.h"
+#include "core/units.h"
 #include "assembly/report_data.h"
 #include "assembly/session_replay.h"
 #include "assembly/view_jog.h"
@@ -543,17 +546,42 @@ void Workstation::open_wizard(const std::string& camera) {
   enqueue(
       [this, camera] {
         if (replay_) throw Error("calibration wizard: close the replay first");
-        std::filesystem::path set_file = bench_->calibration_file();
-        if (set_file.empty() && !options_.out_dir.empty()) set_file = options_.out_dir / "calibration.yml";
-        if (set_file.empty()) {
-          throw Error("calibration wizard: nowhere to save: start with --calibration FILE or --out DIR");
-        }
+        const std::filesystem::path set_file = calibration_set_file();
         wizard_.reset();
         wizard_ = std::make_unique<WorkstationWizard>(*bench_, camera, options_.calibration_target_model, set_file);
         LOUPE_LOG(kInfo, "calibration wizard: " << camera << " (saves into " << set_file.string() << ")");
         publish_wizard();
       },
       true, "calibration wizard");
+}
+
+std::filesystem::path Workstation::calibration_set_file() const {
+  std::filesystem::path set_file = bench_->calibration_file();
+  if (set_file.empty() && !options_.out_dir.empty()) set_file = options_.out_dir / "calibration.yml";
+  if (set_file.empty()) throw Error("calibration wizard: nowhere to save: start with --calibration FILE or --out DIR");
+  return set_file;
+}
+
+void Workstation::save_jacobians() {
+  enqueue(
+      [this] {
+        if (!last_jacobians_) throw Error("save the Jacobians: run the Jacobian calibration first");
+        const std::filesystem::path set_file = calibration_set_file();
+        const calib::ImageJacobiansEntry entry = jacobians_entry(*last_jacobians_);
+        try {
+          update_calibration_set(set_file, bench_->config().name, [&](calib::CalibrationSet& set) { set.jacobians = entry; });
+        } catch (const Error& e) {
+          throw Error(std::string("the Jacobians were ") + e.what());
+        }
+        bench_->load_calibration(set_file);
+        LOUPE_LOG(kInfo, "workstation: the Jacobians saved into " << set_file.string());
+        last_jacobians_.reset();
+        std::lock_guard lock(mutex_);
+        state_.jacobians_summary.clear();
+        state_.jacobians_saved = set_file.string();
+        state_.calibration_file = set_file.string();
+      },
+      true, "save the Jacobians");
 }
 
 void Workstation::close_wizard() {
@@ -780,6 +808,34 @@ void Workstation::finish_procedure() {
   LOUPE_LOG(kInfo, "workstation: " << name << " " << to_string(procedure_->state())
                                    << (procedure_->reason().empty() ? "" : ": " + procedure_->reason()));
   bench_->finished(*procedure_);
+  if (auto* run = dynamic_cast<JacobianCalibrationRun*>(procedure_.get()); run && run->state() == ProcedureState::kSucceeded) {
+    // Step 3 of the wizard: what the run found, offered for the calibration set.
+    last_jacobians_ = run->result();
+    const JacobianCalibrationResult& r = *last_jacobians_;
+    const JacobianConditioning c = jacobian_conditioning(r);
+    std::vector<std::string> lines;
+    char text[200];
+    std::snprintf(text, sizeof text, "J1 rms %.3g mrad (%d samples), J2 rms %.3g px (%d), J3 rms %.3g px (%d)",
+                  1000 * r.j1_fit.rms_residual, r.j1_fit.samples_fitted, r.j2_fit.rms_residual, r.j2_fit.samples_fitted,
+                  r.j3_fit.rms_residual, r.j3_fit.samples_fitted);
+    lines.push_back(text);
+    std::snprintf(text, sizeof text, "condition numbers: J1 %.3g, J3 %.3g", c.j1, c.j3);
+    lines.push_back(text);
+    if (r.rotation_check) {
+      std::snprintf(text, sizeof text, "V.B check: %.3f deg commanded, %.3f deg recovered", rad_to_deg(r.rotation_check->commanded),
+                    rad_to_deg(r.rotation_check->recovered.x()));
+      lines.push_back(text);
+    }
+    if (r.translation_check) {
+      std::snprintf(text, sizeof text, "V.B check: %.1f um commanded, %.1f um recovered", 1000 * r.translation_check->commanded,
+                    1000 * r.translation_check->recovered.x());
+      lines.push_back(text);
+    }
+    if (!r.optical_axis_note.empty()) lines.push_back("optical axes: " + r.optical_axis_note);
+    std::lock_guard lock(mutex_);
+    state_.jacobians_summary = lines;
+    state_.jacobians_saved.clear();
+  }
   publish_procedure();
   procedure_active_ = false;
   if (session_) {

@@ -26,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "assembly/jacobian_calibration_run.h"
 #include "assembly/operator_gate.h"
 #include "assembly/procedure.h"
 #include "assembly/view_window.h"
@@ -151,6 +152,9 @@ struct WorkstationState {
   // The calibration wizard, while it is open (its camera is the only one grabbed then).
   std::optional<WizardStatus> wizard;
   std::string calibration_target_model;  // the chessboard the wizard uses
+  // Step 3 of the wizard: the last successful Jacobian calibration run, until it is saved.
+  std::vector<std::string> jacobians_summary;  // empty: none to save
+  std::string jacobians_saved;                 // where they went
 };
 
 struct LogLine {
@@ -243,6 +247,8 @@ class Workstation {
   void wizard_solve();
   void wizard_apply_advice(int index);
   void wizard_save();
+  // Writes the last successful Jacobian calibration run (paper 000) into the calibration set.
+  void save_jacobians();
 
   // The scene the overlay draws now (tracked parts where they were registered); waits for the
   // worker (for tests and tools).
@@ -288,6 +294,9 @@ class Workstation {
   struct Replay;
   std::unique_ptr<Replay> replay_;
   std::unique_ptr<WorkstationWizard> wizard_;
+  std::optional<JacobianCalibrationResult> last_jacobians_;
+  // The calibration set the wizard saves into: the bench's, or out_dir/calibration.yml.
+  std::filesystem::path calibration_set_file() const;
   void publish_wizard();
   void wizard_command(const std::string& what, std::function<void(WorkstationWizard&)> fn);
   void show_replay_frame(int index);

@@ -125,6 +125,13 @@ void WorkstationWindow::draw_procedure(const assembly::WorkstationState& s) {
                      p.step_mode ? " (step mode)" : "");
   if (!p.reason.empty()) ImGui::TextWrapped("reason: %s", p.reason.c_str());
   if (!p.report.empty()) ImGui::TextWrapped("report: %s", p.report.c_str());
+  // The calibration wizard's step 3: a finished Jacobian run is offered for the calibration set.
+  if (!s.jacobians_summary.empty()) {
+    ImGui::TextColored(ImVec4(0.5f, 0.8f, 1, 1), "Calibration wizard, step 3: the Jacobians (paper 000)");
+    for (const auto& line : s.jacobians_summary) ImGui::TextWrapped("%s", line.c_str());
+    if (button("Save the Jacobians into the calibration set", "save_jacobians")) ws_.save_jacobians();
+  }
+  if (!s.jacobians_saved.empty()) ImGui::TextColored(ImVec4(0.4f, 0.9f, 0.4f, 1), "Jacobians saved into %s", s.jacobians_saved.c_str());
   draw_pending(p, s);
   if (!p.last_estimate.is_null()) {
     ImGui::Text("Estimate (cycle %d, %s):", p.last_estimate.value("step", 0),

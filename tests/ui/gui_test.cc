@@ -207,8 +207,9 @@ class GuiOnPaper000Bench : public Gui {
   }
 };
 
-// Paper 000 from the window: the Jacobian calibration in Run mode, then align000 in Step mode to
-// the insertion, each move accepted, against the truth.
+// Paper 000 from the window: the Jacobian calibration in Run mode (saved into the calibration set,
+// the wizard's step 3), then align000 in Step mode to the insertion, each move accepted, against
+// the truth.
 TEST_F(GuiOnPaper000Bench, JacobiansThenAlign000InStepModeToTheInsertion) {
   click("proc_run");
   ASSERT_TRUE(app_->run_until([&] {
@@ -217,6 +218,14 @@ TEST_F(GuiOnPaper000Bench, JacobiansThenAlign000InStepModeToTheInsertion) {
   }, 400));
   ASSERT_EQ(ws().state().procedure->state, assembly::ProcedureState::kSucceeded) << ws().state().procedure->reason;
   EXPECT_EQ(ws().state().procedure->name, "jacobian calibration");
+  // The wizard's step 3: the run's Jacobians, with their conditioning, into the calibration set.
+  ASSERT_FALSE(ws().state().jacobians_summary.empty());
+  app_->screenshot(artifact("gui_jacobians_done.png"));
+  click("save_jacobians");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().jacobians_saved.empty(); }, 30)) << ws().state().message;
+  const calib::CalibrationSet set = calib::load_calibration_set(out_ / "calibration.yml");
+  ASSERT_TRUE(set.jacobians.has_value());
+  EXPECT_GT(set.jacobians->J3.norm(), 0.0);
   click("proc_step");  // the choice moved on to align000
   ASSERT_TRUE(app_->run_until([&] { return ws().state().procedure && ws().state().procedure->name == "align000"; }, 30));
   const int accepted = accept_until_finished(*app_, 500);
