@@ -168,6 +168,10 @@ class FileStorageSource final : public Source {
 
 // --- plain YAML, as ROS writes camera_info -----------------------------------------------------
 
+// cv::FileStorage reads ROS's files once given a %YAML:1.0 header, but not the block sequences
+// ("data:" then "- 1.0" lines at the key's indentation) that PyYAML writes, as rospy's
+// camera_info_manager saves them: hence this reader of the small subset those files use.
+
 // A node of the YAML subset ROS camera_info files use: block maps, flow (or block) sequences of
 // scalars, plain or quoted scalars. Anything else is an error with its line, never a guess.
 struct YamlNode {
