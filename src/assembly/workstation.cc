@@ -542,13 +542,14 @@ bool Workstation::reject_move(const std::string& reason) { return gate_.reject(r
 // ---------------------------------------------------------------------------------------------
 // The calibration wizard
 
-void Workstation::open_wizard(const std::string& camera) {
+void Workstation::open_wizard(const std::string& camera, const std::optional<calib::BoardSpec>& board) {
   enqueue(
-      [this, camera] {
+      [this, camera, board] {
         if (replay_) throw Error("calibration wizard: close the replay first");
         const std::filesystem::path set_file = calibration_set_file();
         wizard_.reset();
-        wizard_ = std::make_unique<WorkstationWizard>(*bench_, camera, options_.calibration_target_model, set_file);
+        wizard_ =
+            std::make_unique<WorkstationWizard>(*bench_, camera, options_.calibration_target_model, set_file, board);
         LOUPE_LOG(kInfo, "calibration wizard: " << camera << " (saves into " << set_file.string() << ")");
         publish_wizard();
       },

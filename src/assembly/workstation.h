@@ -236,7 +236,8 @@ class Workstation {
   // The calibration wizard, step 1 (intrinsics) for one pinhole camera: while it is open only
   // that camera is grabbed, and procedures are refused. Refusals and failures become
   // state().message (and state().wizard->error for a solve).
-  void open_wizard(const std::string& camera);
+  // board: the operator's chessboard (none: the bench's, scaled to the camera).
+  void open_wizard(const std::string& camera, const std::optional<calib::BoardSpec>& board = std::nullopt);
   void close_wizard();
   void wizard_place(int suggestion);  // simulated bench: hold the target at a suggested pose
   void wizard_auto(bool on);          // simulated bench: every suggested pose, each once captured

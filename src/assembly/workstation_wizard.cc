@@ -38,23 +38,38 @@ struct WorkstationWizard::Setup {
   IntrinsicsWizardOptions options;
 };
 
-WorkstationWizard::Setup WorkstationWizard::setup_for(WorkstationBench& bench, const std::string& camera, const std::filesystem::path& target_model) {
+WorkstationWizard::Setup WorkstationWizard::setup_for(WorkstationBench& bench, const std::string& camera,
+                                                      const std::filesystem::path& target_model,
+                                                      const std::optional<calib::BoardSpec>& board) {
   Setup s;
   s.nominal = nominal_camera(bench, camera);
   // CoC up to 8 px at the board's far corners: sigma 2 px, still sharp enough for the capture
   // rule (2.5 px), and twice the tilt of a 2 px limit.
   s.focus = camera_focus_range(bench.config(), s.nominal, 8.0);
   if (target_model.empty()) throw Error("calibration wizard: no chessboard model given (assets/models/chessboard.glb)");
-  s.target = chessboard_target(target_model, chessboard_square_for(s.nominal, s.focus.focus_mm));
-  s.options.board = s.target.spec;
+  if (board) {
+    // The operator's board: its inner corners and square as typed. The simulated holder holds the
+    // bench's chessboard at that square, so a wrong corner count is refused as on a real bench.
+    board->check();
+    if (board->detector == calib::BoardDetector::kCharuco) {
+      throw Error("calibration wizard: ChArUco boards are not offered in the window yet (loupe calib intrinsics "
+                  "--detector charuco reads them)");
+    }
+    s.target = chessboard_target(target_model, board->square_mm);
+    s.options.board = *board;
+  } else {
+    s.target = chessboard_target(target_model, chessboard_square_for(s.nominal, s.focus.focus_mm));
+    s.options.board = s.target.spec;
+  }
   s.options.detection =
       wizard_detection_options(s.target.spec.square_mm * s.nominal.pinhole().fx / s.focus.focus_mm);
   return s;
 }
 
 WorkstationWizard::WorkstationWizard(WorkstationBench& bench, const std::string& camera,
-                                     const std::filesystem::path& target_model, const std::filesystem::path& set_file)
-    : WorkstationWizard(bench, camera, setup_for(bench, camera, target_model), set_file) {}
+                                     const std::filesystem::path& target_model, const std::filesystem::path& set_file,
+                                     const std::optional<calib::BoardSpec>& board)
+    : WorkstationWizard(bench, camera, setup_for(bench, camera, target_model, board), set_file) {}
 
 WorkstationWizard::WorkstationWizard(WorkstationBench& bench, const std::string& camera, Setup setup,
                                      const std::filesystem::path& set_file)
@@ -69,8 +84,8 @@ WorkstationWizard::WorkstationWizard(WorkstationBench& bench, const std::string&
   shown_.camera = camera;
   shown_.image_size = wizard_.image_size();
   char text[128];
-  std::snprintf(text, sizeof text, "%d x %d chessboard (squares %.3g mm)", setup.target.spec.size.width,
-                setup.target.spec.size.height, setup.target.spec.square_mm);
+  std::snprintf(text, sizeof text, "%d x %d chessboard (inner corners; squares %.3g mm)",
+                setup.options.board.size.width, setup.options.board.size.height, setup.options.board.square_mm);
   shown_.board = text;
   shown_.can_place = holder_ != nullptr;
   shown_.suggestions = static_cast<int>(suggestions_.size());

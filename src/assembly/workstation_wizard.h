@@ -62,10 +62,11 @@ struct WizardStatus {
 
 class WorkstationWizard {
  public:
-  // Throws loupe::Error when the camera is not a pinhole camera of the bench, or the bench is
-  // simulated and the target model cannot be read.
+  // board: the operator's chessboard (inner corners, square); none: paper 002's chessboard model
+  // scaled to the camera's field. Throws loupe::Error when the camera is not a pinhole camera of
+  // the bench, the board is invalid, or the target model cannot be read.
   WorkstationWizard(WorkstationBench& bench, const std::string& camera, const std::filesystem::path& target_model,
-                    const std::filesystem::path& set_file);
+                    const std::filesystem::path& set_file, const std::optional<calib::BoardSpec>& board = std::nullopt);
   ~WorkstationWizard();
 
   const std::string& camera() const { return wizard_.camera(); }
@@ -90,7 +91,8 @@ class WorkstationWizard {
 
  private:
   struct Setup;
-  static Setup setup_for(WorkstationBench& bench, const std::string& camera, const std::filesystem::path& target_model);
+  static Setup setup_for(WorkstationBench& bench, const std::string& camera, const std::filesystem::path& target_model,
+                         const std::optional<calib::BoardSpec>& board);
   WorkstationWizard(WorkstationBench& bench, const std::string& camera, Setup setup,
                     const std::filesystem::path& set_file);
 

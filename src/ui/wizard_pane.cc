@@ -65,7 +65,27 @@ void WorkstationWindow::draw_wizard_start(const assembly::WorkstationState& s) {
   }
   rects_.record_last_item("wizard_camera");
   ImGui::SameLine();
-  if (button("Calibrate...", "wizard_open")) ws_.open_wizard(wizard_camera_);
+  if (button("Calibrate...", "wizard_open")) {
+    std::optional<calib::BoardSpec> board;
+    if (!wizard_bench_board_) {
+      board.emplace();
+      board->size = cv::Size(wizard_corners_[0], wizard_corners_[1]);
+      board->square_mm = wizard_square_mm_;
+    }
+    ws_.open_wizard(wizard_camera_, board);
+  }
+  // The board: the bench's chessboard scaled to the camera, or the operator's own.
+  ImGui::Checkbox("the bench's chessboard", &wizard_bench_board_);
+  rects_.record_last_item("wizard_bench_board");
+  if (!wizard_bench_board_) {
+    ImGui::SetNextItemWidth(90);
+    ImGui::InputInt2("inner corners", wizard_corners_);
+    rects_.record_last_item("wizard_corners");
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(80);
+    ImGui::InputDouble("square mm", &wizard_square_mm_, 0, 0, "%.3f");
+    rects_.record_last_item("wizard_square");
+  }
 }
 
 void WorkstationWindow::draw_wizard(const assembly::WorkstationState& s) {

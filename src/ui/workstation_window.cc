@@ -14,7 +14,7 @@ namespace {
 constexpr float kSideWidth = 430.0f;
 constexpr float kLogHeight = 170.0f;
 constexpr float kStatusHeight = 26.0f;
-constexpr float kReplayHeight = 235.0f;  // the replay and the calibration wizard's start
+constexpr float kReplayHeight = 265.0f;  // the replay and the calibration wizard's start
 constexpr ImGuiWindowFlags kPaneFlags =
     ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings;
 

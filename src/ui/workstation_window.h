@@ -60,6 +60,9 @@ class WorkstationWindow {
   int log_level_ = 1;  // info
   std::string replay_folder_;
   std::string wizard_camera_;
+  bool wizard_bench_board_ = true;  // else the operator's board below
+  int wizard_corners_[2] = {9, 6};
+  double wizard_square_mm_ = 1.0;
   std::optional<PixelReadout> readout_;
   std::string jog_camera_, jog_stage_;  // the keyboard jog's view and stage
   std::deque<double> frame_ms_;

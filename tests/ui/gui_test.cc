@@ -259,9 +259,23 @@ class GuiWizard : public Gui {
 // The calibration wizard's step 1 from the window alone: open it on CCD-3, let the simulated
 // holder show the chessboard at every suggested pose (Auto), calibrate, apply the advice until the
 // light is green, look at one view's residuals, save; against the simulated camera's truth. On
-// the way: a solve with no views is refused, a procedure is refused while the wizard is open, and
-// the views kept resume after the wizard is closed and opened again.
+// the way: a board given by its squares is refused, a solve with no views is refused, a procedure
+// is refused while the wizard is open, and the views kept resume after the wizard is closed and
+// opened again.
 TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
+  // A board typed by its squares (17 x 10) instead of its inner corners: refused, saying so.
+  calib::BoardSpec by_squares;
+  by_squares.size = cv::Size(17, 10);
+  by_squares.square_mm = 0.2;
+  ws().open_wizard("CCD-3", by_squares);
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard.has_value(); }, 30)) << ws().state().message;
+  ws().wizard_place(0);
+  ASSERT_TRUE(app_->run_until([&] {
+    return ws().state().wizard->decision.find("inner corners") != std::string::npos;
+  }, 60)) << ws().state().wizard->decision;
+  click("wizard_close");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 10));
+
   click("wizard_open");
   ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard.has_value(); }, 30)) << ws().state().message;
   EXPECT_EQ(ws().state().wizard->camera, "CCD-3");
