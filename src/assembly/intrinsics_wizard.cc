@@ -2,35 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 
 #include "assembly/calibration_set_update.h"
 #include "calib/calibration_set.h"
 #include "calib/intrinsics_file.h"
 #include "core/error.h"
+#include "tracking/line_extractor.h"
 
 namespace loupe::assembly {
-namespace {
-
-cv::Mat to_grey8(const cv::Mat& image) {
-  cv::Mat grey;
-  if (image.channels() == 3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  } else if (image.channels() == 4) {
-    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  } else {
-    grey = image;
-  }
-  if (grey.depth() == CV_16U) {
-    cv::Mat g8;
-    grey.convertTo(g8, CV_8U, 1.0 / 257.0);
-    return g8;
-  }
-  if (grey.type() != CV_8UC1) throw Error("calibration wizard: frames must be 8- or 16-bit grey or BGR");
-  return grey;
-}
-
-}  // namespace
 
 void IntrinsicsWizardOptions::check() const {
   board.check();
@@ -63,7 +42,7 @@ WizardFrame IntrinsicsWizard::feed(const hw::Frame& frame, bool force) {
                 std::to_string(frame.image.rows) + " frames, expected " + std::to_string(image_size_.width) + " x " +
                 std::to_string(image_size_.height) + " (is an ROI set?)");
   }
-  const cv::Mat grey = to_grey8(frame.image);
+  const cv::Mat grey = tracking::to_grey8(frame.image, "calibration wizard: camera '" + camera_ + "'");
   WizardFrame out;
   out.detection = calib::detect_board(grey, options_.board, options_.detection);
   out.decision = rule_.feed(frame.timestamp_s, grey, out.detection, force);

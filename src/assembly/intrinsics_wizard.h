@@ -10,6 +10,7 @@
 // set only when the light is green, atomically, keeping every other entry; the OpenCV and ROS
 // files go beside it.
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,7 +21,6 @@
 #include "calib/intrinsics_calibration.h"
 #include "calib/intrinsics_quality.h"
 #include "hw/frame.h"
-#include <nlohmann/json.hpp>
 
 namespace loupe::assembly {
 
@@ -67,7 +67,7 @@ class IntrinsicsWizard {
   cv::Size image_size() const { return image_size_; }
   const IntrinsicsWizardOptions& options() const { return options_; }
 
-  // One frame (8-bit grey or BGR, or 16-bit, of the camera's size): detection and the capture
+  // One frame (8-bit grey, BGR or BGRA, of the camera's size): detection and the capture
   // decision; a capture keeps the view. force: the operator's manual capture.
   WizardFrame feed(const hw::Frame& frame, bool force = false);
 
