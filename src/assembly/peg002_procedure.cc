@@ -1,16 +1,19 @@
 #include "assembly/peg002_procedure.h"
 
 #include "assembly/confirmed_move.h"
+#include "assembly/virtual_calibration_pairs.h"
 
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "calib/pose_from_lines.h"
 #include "core/error.h"
 #include "core/units.h"
 #include "hw/simulated_bench.h"
 #include "tracking/bright_rod_axis.h"
 #include "tracking/line_extractor.h"
+#include "tracking/profile_edge_search.h"
 #include "tracking/ray_caster.h"
 
 namespace loupe::assembly {
@@ -34,138 +37,6 @@ double grey_at(const cv::Mat& grey, const Eigen::Vector2d& p) {
   const double fx = p.x() - x, fy = p.y() - y;
   auto g = [&](int xx, int yy) { return static_cast<double>(grey.at<std::uint8_t>(yy, xx)); };
   return (1 - fy) * ((1 - fx) * g(x, y) + fx * g(x + 1, y)) + fy * ((1 - fx) * g(x, y + 1) + fx * g(x + 1, y + 1));
-}
-
-// A straight edge near a predicted one (p to q): at stations every few px along it, the steepest
-// grey-level change across it within +-max_offset_px of a smoothed image; the stations that agree
-// with the median offset (others see an occluder's edge) fitted with a line. Long, faint and
-// partly hidden edges (the block's, out of focus) come out whole, where a Hough segment gives a
-// piece. Returns the segment (endpoints on the line) or nothing with the reason in `why`.
-std::optional<std::array<Eigen::Vector2d, 2>> fit_edge(const cv::Mat& smooth, const Eigen::Vector2d& p, const Eigen::Vector2d& q,
-                                                       double max_offset_px, double min_step, std::string& why) {
-  const Eigen::Vector2d d = (q - p).normalized(), n(-d.y(), d.x());
-  const double length = (q - p).norm();
-  const int stations = std::clamp(static_cast<int>(length / 6.0), 8, 300);
-  auto at = [&](const Eigen::Vector2d& x) {
-    const int u = static_cast<int>(std::floor(x.x())), v = static_cast<int>(std::floor(x.y()));
-    if (u < 0 || v < 0 || u + 1 >= smooth.cols || v + 1 >= smooth.rows) return std::nan("");
-    const double fu = x.x() - u, fv = x.y() - v;
-    auto g = [&](int a, int b) { return static_cast<double>(smooth.at<float>(b, a)); };
-    return (1 - fv) * ((1 - fu) * g(u, v) + fu * g(u + 1, v)) + fv * ((1 - fu) * g(u, v + 1) + fu * g(u + 1, v + 1));
-  };
-  std::vector<double> offsets, steps;
-  std::vector<Eigen::Vector2d> centres;
-  for (int k = 0; k < stations; ++k) {
-    const Eigen::Vector2d c = p + (length * (k + 0.5) / stations) * d;
-    std::vector<double> g;
-    for (double t = -max_offset_px - 1; t <= max_offset_px + 1 + 1e-9; t += 1.0) g.push_back(at(c + t * n));
-    double best = 0;
-    std::size_t bi = 0;
-    for (std::size_t i = 1; i + 1 < g.size(); ++i) {
-      const double s = std::abs(g[i + 1] - g[i - 1]);
-      if (std::isfinite(s) && s > best) {
-        best = s;
-        bi = i;
-      }
-    }
-    if (bi == 0 || best < min_step) continue;
-    // Sub-pixel: a parabola through the gradient's peak and its neighbours.
-    auto grad = [&](std::size_t i) { return i >= 1 && i + 1 < g.size() ? std::abs(g[i + 1] - g[i - 1]) : 0.0; };
-    const double gm = grad(bi - 1), g0 = grad(bi), gp = grad(bi + 1), den = gm - 2 * g0 + gp;
-    const double shift = std::abs(den) > 1e-12 ? std::clamp(0.5 * (gm - gp) / den, -0.5, 0.5) : 0.0;
-    offsets.push_back(-max_offset_px - 1 + static_cast<double>(bi) + shift);
-    steps.push_back(best);
-    centres.push_back(c);
-  }
-  if (offsets.size() < 8) {
-    why = "only " + std::to_string(offsets.size()) + " of " + std::to_string(stations) + " stations see an edge";
-    return std::nullopt;
-  }
-  std::vector<double> sorted = offsets;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-  const double median = sorted[sorted.size() / 2];
-  std::vector<Eigen::Vector2d> points;
-  for (std::size_t i = 0; i < offsets.size(); ++i) {
-    if (std::abs(offsets[i] - median) <= 3.0) points.push_back(centres[i] + offsets[i] * n);
-  }
-  if (points.size() < 8) {
-    why = "the stations disagree (" + std::to_string(points.size()) + " near the median offset)";
-    return std::nullopt;
-  }
-  Line2d line = Line2d::fit_total_least_squares(points);
-  std::vector<Eigen::Vector2d> inliers;
-  for (const auto& x : points) {
-    if (std::abs(line.signed_distance(x)) <= 1.0) inliers.push_back(x);
-  }
-  if (inliers.size() < 8) {
-    why = "too few stations on one line";
-    return std::nullopt;
-  }
-  line = Line2d::fit_total_least_squares(inliers);
-  return std::array<Eigen::Vector2d, 2>{line.project(inliers.front()), line.project(inliers.back())};
-}
-
-// The camera pose alone, CCD-3's intrinsics held at Zhang's: Gauss-Newton on eq (9)'s normal
-// distances (px) of the image endpoints from the projected model lines, over a twist applied in
-// the camera frame (numeric derivatives; 6 unknowns), with a prior that keeps the pose near the
-// nominal one within its mounting tolerance (one sigma weighs as 1 px of h). Seen from 60 mm, the
-// block's front is nearly flat: a shift across the view and a turn trade against each other
-// (unregularised, 1.8 mm against 30 mrad, 2026-12-17), which would tilt every ray. Returns the
-// rms of h.
-double refine_pose(const calib::LinePairSet& pairs, const PinholeIntrinsics& k, double rotation_sigma_rad,
-                   double position_sigma_mm, Eigen::Isometry3d& cam_from_world) {
-  std::vector<std::array<Eigen::Vector2d, 2>> ideal;  // undistorted normalised endpoints
-  for (const auto& p : pairs.pairs) {
-    std::array<Eigen::Vector2d, 2> e;
-    for (int i = 0; i < 2; ++i) {
-      const double y = (p.image[i].y() - k.cy) / k.fy;
-      e[i] = k.undistort({(p.image[i].x() - k.cx - k.s * y) / k.fx, y});
-    }
-    ideal.push_back(e);
-  }
-  auto residuals = [&](const Eigen::Isometry3d& pose) {
-    Eigen::VectorXd r(2 * static_cast<int>(pairs.pairs.size()));
-    for (std::size_t j = 0; j < pairs.pairs.size(); ++j) {
-      const Eigen::Vector3d a = pose * pairs.pairs[j].model[0], b = pose * pairs.pairs[j].model[1];
-      const Line2d l = Line2d::through_points(a.head<2>() / a.z(), b.head<2>() / b.z());
-      for (int i = 0; i < 2; ++i) r(2 * static_cast<int>(j) + i) = k.fx * l.signed_distance(ideal[j][i]);
-    }
-    return r;
-  };
-  auto moved = [](const Eigen::Isometry3d& pose, const Eigen::Matrix<double, 6, 1>& x) {
-    Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
-    if (x.head<3>().norm() > 0) d.linear() = Eigen::AngleAxisd(x.head<3>().norm(), x.head<3>().normalized()).toRotationMatrix();
-    d.translation() = x.tail<3>();
-    return Eigen::Isometry3d(d * pose);
-  };
-  Eigen::Matrix<double, 6, 1> total = Eigen::Matrix<double, 6, 1>::Zero();  // from the start
-  Eigen::Matrix<double, 6, 1> prior_w;
-  prior_w << Eigen::Vector3d::Constant(1.0 / rotation_sigma_rad), Eigen::Vector3d::Constant(1.0 / position_sigma_mm);
-  for (int it = 0; it < 20; ++it) {
-    const Eigen::VectorXd r0 = residuals(cam_from_world);
-    Eigen::MatrixXd j(r0.size(), 6);
-    for (int c = 0; c < 6; ++c) {
-      Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
-      x(c) = c < 3 ? 1e-7 : 1e-6;
-      j.col(c) = (residuals(moved(cam_from_world, x)) - r0) / x(c);
-    }
-    const Eigen::Matrix<double, 6, 6> w = prior_w.cwiseProduct(prior_w).asDiagonal();
-    const Eigen::Matrix<double, 6, 1> step =
-        (j.transpose() * j + w).ldlt().solve(-j.transpose() * r0 - w * total);
-    cam_from_world = moved(cam_from_world, step);
-    total += step;
-    if (step.head<3>().norm() < 1e-10 && step.tail<3>().norm() < 1e-8) break;
-  }
-  const Eigen::VectorXd r = residuals(cam_from_world);
-  return std::sqrt(r.squaredNorm() / static_cast<double>(r.size()));
-}
-
-// The block's edges CCD-3 may see (corner datums; the back edge is outside the frame).
-const std::vector<std::pair<const char*, const char*>>& block_edges() {
-  static const std::vector<std::pair<const char*, const char*>> e = {
-      {"corner_1", "corner_2"}, {"corner_5", "corner_6"}, {"corner_1", "corner_5"}, {"corner_2", "corner_6"},
-      {"corner_1", "corner_4"}, {"corner_2", "corner_3"}};
-  return e;
 }
 
 }  // namespace
@@ -510,9 +381,7 @@ void Peg002Procedure::measure_grip(const std::string& camera, const cv::Mat& ima
   const Eigen::Vector2d tip_px = cam.project(tip_g);
   double sleeve_px = 0.0;
   Eigen::Vector2d n(0, 0);
-  cv::Mat smooth;
-  image.convertTo(smooth, CV_32F);
-  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), options_.edge_blur_px);
+  const cv::Mat smooth = tracking::smoothed_for_edge_search(image, options_.edge_blur_px);
   for (double side : {-1.0, 1.0}) {
     Eigen::Vector3d a(0, -8.0, 0), b(0, -4.0, 0);
     a(w) = b(w) = side * r;
@@ -521,7 +390,7 @@ void Peg002Procedure::measure_grip(const std::string& camera, const cv::Mat& ima
     // The sleeve's shaded underside meets the dark background in a step of about 13 grey levels
     // (CCD-2): too faint for Canny's thresholds, plain for the steepest change along profiles.
     std::string why;
-    const auto segment = fit_edge(smooth, pa, pb, options_.grip_search_px, options_.min_edge_step, why);
+    const auto segment = tracking::search_profile_edge(smooth, pa, pb, options_.grip_search_px, options_.min_edge_step, why);
     if (!segment) throw Error("missing features: the gripper sleeve's edge in " + camera + ": " + why);
     const Line2d found = Line2d::through_points((*segment)[0], (*segment)[1]);
     // The measured edge's shift from the predicted one, along the predicted normal, at the tip.
@@ -648,52 +517,22 @@ void Peg002Procedure::calibrate_virtual() {
   const cv::Mat image = grab(options_.ccd3);
   const Scene scene = believed_scene();  // nominal parts, CCD-3 with the Zhang intrinsics
   const Camera& cam = scene.camera(options_.ccd3);
-  const SceneModel& block = scene.model(options_.block);
-  const SceneModel& rod = scene.model(options_.rod);
-  std::vector<std::pair<std::string, std::array<Eigen::Vector3d, 2>>> edges;
-  for (const auto& [a, b] : block_edges()) {
-    edges.push_back({std::string("block ") + a + "-" + b, {datum_point(block, a), datum_point(block, b)}});
-  }
-  // The rod's two contour generators seen from the camera's nominal centre.
-  {
-    const double r = rod.model->datum("edge_point_2").point.norm();
-    const double length = 2.0 * rod.model->datum("centroid").point.y();
-    const Eigen::Vector3d c = rod.world_from_model.inverse() * cam.cam_from_world.inverse().translation();
-    const double phi = std::atan2(c.z(), c.x()), d = std::hypot(c.x(), c.z());
-    for (int k = 0; k < 2; ++k) {
-      const double th = phi + (k == 0 ? 1.0 : -1.0) * std::acos(r / d);
-      const Eigen::Vector3d p0(r * std::cos(th), 0.0, r * std::sin(th));
-      edges.push_back({"rod silhouette " + std::to_string(k + 1),
-                       {rod.world_from_model * p0, rod.world_from_model * (p0 + Eigen::Vector3d(0, length, 0))}});
-    }
-  }
-  const double margin = 25.0;
-  cv::Mat smooth;
-  image.convertTo(smooth, CV_32F);
-  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), options_.edge_blur_px);
-  calib::LinePairSet pairs;
+  EdgePairSearchOptions search;
+  search.max_offset_px = options_.edge_max_offset_px;
+  search.min_edge_length_px = options_.min_edge_length_px;
+  search.edge_blur_px = options_.edge_blur_px;
+  search.min_edge_step = options_.min_edge_step;
+  const std::vector<EdgePairCandidate> candidates =
+      find_edge_pairs(image, cam, peg002_model_edges(scene, options_.ccd3, options_.block, options_.rod), search);
+  const calib::LinePairSet pairs = line_pairs_of(candidates);
   nlohmann::json found = nlohmann::json::array(), missed = nlohmann::json::array();
-  for (const auto& [name, seg] : edges) {
-    // The stretch of the edge inside the image.
-    std::vector<Eigen::Vector2d> in;
-    for (int k = 0; k <= 200; ++k) {
-      const Eigen::Vector2d q = cam.project(seg[0] + (k / 200.0) * (seg[1] - seg[0]));
-      if (q.allFinite() && q.x() > margin && q.y() > margin && q.x() < cam.width - 1 - margin && q.y() < cam.height - 1 - margin) {
-        in.push_back(q);
-      }
+  for (const EdgePairCandidate& c : candidates) {
+    if (c.found) {
+      found.push_back({{"edge", c.edge.name}, {"p1", {(*c.found)[0].x(), (*c.found)[0].y()}},
+                       {"p2", {(*c.found)[1].x(), (*c.found)[1].y()}}, {"offset_px", c.offset_px}});
+    } else if (c.in_view) {
+      missed.push_back({{"edge", c.edge.name}, {"why", c.why}});
     }
-    if (in.size() < 2 || (in.back() - in.front()).norm() < options_.min_edge_length_px) continue;
-    const Eigen::Vector2d p = in.front(), q = in.back();
-    std::string why;
-    const auto seg_px = fit_edge(smooth, p, q, options_.edge_max_offset_px, options_.min_edge_step, why);
-    if (!seg_px || ((*seg_px)[1] - (*seg_px)[0]).norm() < 0.5 * options_.min_edge_length_px) {
-      missed.push_back({{"edge", name}, {"why", seg_px ? "too short" : why}});
-      continue;
-    }
-    pairs.pairs.push_back({*seg_px, seg});
-    const Line2d predicted = Line2d::through_points(p, q);
-    found.push_back({{"edge", name}, {"p1", {(*seg_px)[0].x(), (*seg_px)[0].y()}}, {"p2", {(*seg_px)[1].x(), (*seg_px)[1].y()}},
-                     {"offset_px", predicted.signed_distance(0.5 * ((*seg_px)[0] + (*seg_px)[1]))}});
   }
   counts_.calibration_pairs = static_cast<int>(pairs.pairs.size());
   log_.log(record_kind::kMeasurement, {{"what", "line pairs for the virtual calibration"}, {"found", found}, {"not_found", missed}},
@@ -708,9 +547,11 @@ void Peg002Procedure::calibrate_virtual() {
   // edges, nearly in one plane, let focal length trade against distance (measured here: 6 % and
   // 3.7 mm along the view, 2026-12-17). The pose used is therefore the one refined with Zhang's
   // intrinsics held; the step-wise result is logged beside it.
-  Eigen::Isometry3d pose = cam.cam_from_world;
-  const double pose_rms_px = refine_pose(pairs, intrinsics_, deg_to_rad(options_.camera_rotation_sigma_deg),
-                                         options_.camera_position_sigma_mm, pose);
+  const calib::PoseFromLinesResult held =
+      calib::refine_pose_from_lines(pairs, intrinsics_, cam.cam_from_world, deg_to_rad(options_.camera_rotation_sigma_deg),
+                                    options_.camera_position_sigma_mm);
+  const Eigen::Isometry3d pose = held.cam_from_world;
+  const double pose_rms_px = held.rms_px;
   ccd3_from_world_calibrated_ = options_.hold_intrinsics ? pose : virtual_->cam_from_world;
   carrier_at_calibration_ = carrier_displacement();
   nlohmann::json stages = nlohmann::json::array();
