@@ -153,37 +153,42 @@ JacobianCalibrationRun::Measurement JacobianCalibrationRun::measure() {
   return out;
 }
 
+Eigen::Vector3d JacobianCalibrationRun::rotation_features(const Lines& b, const Lines& a) const {
+  const std::string s2 = options_.geometry.side_cameras[0].substr(1), s3 = options_.geometry.side_cameras[1].substr(1);
+  Eigen::Vector3d y;
+  std::vector<std::string> c1;
+  for (int r = 1; r <= options_.geometry.levers; ++r) {
+    for (const char* l : {"L_b", "L_p", "L_q"}) c1.push_back(l + std::to_string(r));
+  }
+  y(0) = mean_angle_change(b, a, c1, "J1, C1 lines");
+  y(1) = mean_angle_change(b, a, {"L_" + s2 + "b4", "L_" + s2 + "b5"}, "J1, side lines of camera " + s2);
+  y(2) = mean_angle_change(b, a, {"L_" + s3 + "b4", "L_" + s3 + "b5"}, "J1, side lines of camera " + s3);
+  return y;
+}
+
+Eigen::Matrix<double, 6, 1> JacobianCalibrationRun::translation_features(const Lines& b, const Lines& a) const {
+  const std::string s2 = options_.geometry.side_cameras[0].substr(1), s3 = options_.geometry.side_cameras[1].substr(1);
+  Eigen::Matrix<double, 6, 1> y;
+  std::vector<std::pair<std::string, std::string>> c1;
+  for (int r = 1; r <= options_.geometry.levers; ++r) {
+    c1.push_back({"L_p" + std::to_string(r), "L_b" + std::to_string(r)});
+    c1.push_back({"L_q" + std::to_string(r), "L_b" + std::to_string(r)});
+  }
+  y.head<2>() = mean_point_change(b, a, c1, "J2, lever corners in C1");
+  for (int c = 0; c < 2; ++c) {
+    const std::string i = c == 0 ? s2 : s3;
+    y.segment<2>(2 + 2 * c) = mean_point_change(
+        b, a, {{"L_" + i + "b4", "L_" + i + "b_tip"}, {"L_" + i + "b5", "L_" + i + "b_tip"}},
+        "J3, B's tip corners in camera " + i);
+  }
+  return y;
+}
+
 void JacobianCalibrationRun::record(const Move& move, const Measurement& before, const Measurement& after) {
   const auto& b = before.lines;
   const auto& a = after.lines;
-  const std::string s2 = options_.geometry.side_cameras[0].substr(1), s3 = options_.geometry.side_cameras[1].substr(1);
-  auto angles = [&]() {
-    Eigen::Vector3d y;
-    std::vector<std::string> c1;
-    for (int r = 1; r <= options_.geometry.levers; ++r) {
-      for (const char* l : {"L_b", "L_p", "L_q"}) c1.push_back(l + std::to_string(r));
-    }
-    y(0) = mean_angle_change(b, a, c1, "J1, C1 lines");
-    y(1) = mean_angle_change(b, a, {"L_" + s2 + "b4", "L_" + s2 + "b5"}, "J1, side lines of camera " + s2);
-    y(2) = mean_angle_change(b, a, {"L_" + s3 + "b4", "L_" + s3 + "b5"}, "J1, side lines of camera " + s3);
-    return y;
-  };
-  auto points = [&]() {
-    Eigen::Matrix<double, 6, 1> y;
-    std::vector<std::pair<std::string, std::string>> c1;
-    for (int r = 1; r <= options_.geometry.levers; ++r) {
-      c1.push_back({"L_p" + std::to_string(r), "L_b" + std::to_string(r)});
-      c1.push_back({"L_q" + std::to_string(r), "L_b" + std::to_string(r)});
-    }
-    y.head<2>() = mean_point_change(b, a, c1, "J2, lever corners in C1");
-    for (int c = 0; c < 2; ++c) {
-      const std::string i = c == 0 ? s2 : s3;
-      y.segment<2>(2 + 2 * c) = mean_point_change(
-          b, a, {{"L_" + i + "b4", "L_" + i + "b_tip"}, {"L_" + i + "b5", "L_" + i + "b_tip"}},
-          "J3, B's tip corners in camera " + i);
-    }
-    return y;
-  };
+  auto angles = [&]() { return rotation_features(b, a); };
+  auto points = [&]() { return translation_features(b, a); };
   calib::JacobianSample s;
   s.increment = Eigen::Vector3d::Zero();
   s.increment(move.index) = move.delta;
@@ -257,6 +262,37 @@ void JacobianCalibrationRun::finish_estimates() {
   }
   if (r.translation_check) {
     r.translation_check->recovered = calib::solve_increment(r.j3, r.translation_check->feature_change, "J3");
+  }
+  // The sign check: each axis's fitted column against the one the bench file's nominal geometry
+  // predicts (the predicted feature lines after a nominal move of that axis alone).
+  auto lines_at = [&](const std::map<std::string, double>& travel) {
+    Lines out;
+    for (const PredictedLine& l : predict_b_lines(nominal_scene_after(config_, travel), options_.geometry)) out[l.name] = l.line;
+    return out;
+  };
+  const Lines rest = lines_at({});
+  r.sign_checks.clear();
+  for (int k = 0; k < 3; ++k) {
+    for (const bool rotation : {true, false}) {
+      const std::string& axis = rotation ? rot_axes_[static_cast<std::size_t>(k)] : trans_axes_[static_cast<std::size_t>(k)];
+      const double step = rotation ? options_.rotation_step_rad : options_.translation_step_mm;
+      AxisSignCheck c;
+      c.axis = axis;
+      c.rotation = rotation;
+      try {
+        const Lines moved = lines_at({{axis, step}});
+        const Eigen::VectorXd nominal =
+            rotation ? Eigen::VectorXd(rotation_features(rest, moved) / step) : Eigen::VectorXd(translation_features(rest, moved) / step);
+        const Eigen::VectorXd fitted = rotation ? Eigen::VectorXd(r.j1.col(k))
+                                                : Eigen::VectorXd((Eigen::VectorXd(6) << r.j2.col(k), r.j3.col(k)).finished());
+        const double norms = nominal.norm() * fitted.norm();
+        c.cosine = norms > 0 ? nominal.dot(fitted) / norms : 0.0;
+        c.agrees = c.cosine > 0.0;
+      } catch (const Error& e) {
+        c.note = e.what();
+      }
+      r.sign_checks.push_back(c);
+    }
   }
   r.moves = static_cast<int>(plan_.size());
 }

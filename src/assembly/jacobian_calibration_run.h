@@ -61,6 +61,17 @@ struct JacobianValidation {
   Eigen::Vector3d recovered = Eigen::Vector3d::Zero();  // inv(J1) or pinv(J3) of it
 };
 
+// Does an axis move the images the way the bench file says? The cosine between its fitted
+// Jacobian column and the one the nominal geometry predicts: near 1 when it does, negative for an
+// axis whose direction is reversed (wiring, a controller's sign, the bench file).
+struct AxisSignCheck {
+  std::string axis;
+  bool rotation = false;
+  double cosine = 0.0;
+  bool agrees = false;
+  std::string note;  // why it could not be checked
+};
+
 struct JacobianCalibrationResult {
   std::vector<std::string> rotation_axes, translation_axes;  // platform, manipulator axis names
   Eigen::Matrix3d j1 = Eigen::Matrix3d::Zero();              // rad/rad
@@ -81,6 +92,7 @@ struct JacobianCalibrationResult {
   // Per camera, how far its image of B lay from the nominal prediction at the first look (px).
   std::map<std::string, PredictionShift> shifts;
   std::vector<std::string> lines_not_found;  // "L_b1 (C1) at move 3: ...", every miss listed
+  std::vector<AxisSignCheck> sign_checks;    // per axis, after the fit
 };
 
 // The calibration set's entry for a run's result (the matrices, their fits' residuals and sample
@@ -105,6 +117,8 @@ class JacobianCalibrationRun : public Procedure {
   int measurements_done() const { return measurements_; }
   // Throws loupe::Error unless the run succeeded.
   const JacobianCalibrationResult& result() const;
+  // What it has so far (the samples measured, the axes), for a live plot while it runs.
+  const JacobianCalibrationResult& progress() const { return result_; }
 
  protected:
   void do_step() override;
@@ -121,9 +135,14 @@ class JacobianCalibrationRun : public Procedure {
     bool measure_after = true;   // take-up moves are not measured, except before a check
     bool first_of_axis = false;  // the axis's history before it is unknown
   };
+  using Lines = std::map<std::string, Line2d>;
   struct Measurement {
-    std::map<std::string, Line2d> lines;  // found lines by name
+    Lines lines;  // found lines by name
   };
+  // The features each kind of move changes, from the lines before and after it: J1's line
+  // angles (rad) in C1, C2, C3; J2's lever corners in C1 and J3's tip corners in C2, C3 (px).
+  Eigen::Vector3d rotation_features(const Lines& before, const Lines& after) const;
+  Eigen::Matrix<double, 6, 1> translation_features(const Lines& before, const Lines& after) const;
   void build_plan();
   Measurement measure();
   void record(const Move& move, const Measurement& before, const Measurement& after);

@@ -41,6 +41,8 @@ void EdgePairSearchOptions::check() const {
   if (!(min_edge_length_px > 0)) throw Error("edge pair search: min_edge_length_px must be > 0");
   if (!(edge_blur_px >= 0)) throw Error("edge pair search: edge_blur_px must be >= 0");
   if (!(min_edge_step > 0)) throw Error("edge pair search: min_edge_step must be > 0");
+  if (!(coarse_blur_px >= 0)) throw Error("edge pair search: coarse_blur_px must be >= 0");
+  if (coarse_half_baseline_px < 0) throw Error("edge pair search: coarse_half_baseline_px must be >= 0");
 }
 
 std::optional<std::array<Eigen::Vector2d, 2>> edge_in_view(const Camera& cam, const ModelEdge& edge, double margin) {
@@ -55,10 +57,11 @@ std::optional<std::array<Eigen::Vector2d, 2>> edge_in_view(const Camera& cam, co
   return std::array<Eigen::Vector2d, 2>{in.front(), in.back()};
 }
 
-std::vector<EdgePairCandidate> find_edge_pairs_smoothed(const cv::Mat& smooth, const Camera& cam,
-                                                        const std::vector<ModelEdge>& edges,
-                                                        const EdgePairSearchOptions& o) {
+std::vector<EdgePairCandidate> find_edge_pairs(const cv::Mat& grey, const Camera& cam, const std::vector<ModelEdge>& edges,
+                                               const EdgePairSearchOptions& o) {
   o.check();
+  const cv::Mat fine = tracking::smoothed_for_edge_search(grey, o.edge_blur_px);
+  cv::Mat coarse;  // made when first needed
   std::vector<EdgePairCandidate> out;
   for (const ModelEdge& e : edges) {
     EdgePairCandidate c;
@@ -71,10 +74,26 @@ std::vector<EdgePairCandidate> find_edge_pairs_smoothed(const cv::Mat& smooth, c
     }
     c.in_view = true;
     c.predicted = *stretch;
+    auto usable = [&](const std::optional<std::array<Eigen::Vector2d, 2>>& seg, std::string& why) {
+      if (seg && ((*seg)[1] - (*seg)[0]).norm() < 0.5 * o.min_edge_length_px) why = "too short";
+      return seg && why.empty();
+    };
     std::string why;
-    const auto seg = tracking::search_profile_edge(smooth, c.predicted[0], c.predicted[1], o.max_offset_px, o.min_edge_step, why);
-    if (!seg || ((*seg)[1] - (*seg)[0]).norm() < 0.5 * o.min_edge_length_px) {
-      c.why = seg ? "too short" : why;
+    auto seg = tracking::search_profile_edge(fine, c.predicted[0], c.predicted[1], o.max_offset_px, o.min_edge_step, why);
+    if (!usable(seg, why) && o.coarse_half_baseline_px > 0) {
+      if (coarse.empty()) coarse = tracking::smoothed_for_edge_search(grey, o.coarse_blur_px);
+      std::string coarse_why;
+      seg = tracking::search_profile_edge(coarse, c.predicted[0], c.predicted[1], o.max_offset_px, o.min_edge_step, coarse_why,
+                                          o.coarse_half_baseline_px);
+      if (usable(seg, coarse_why)) {
+        c.coarse = true;
+        why.clear();
+      } else {
+        why += "; coarse: " + coarse_why;
+      }
+    }
+    if (!why.empty()) {
+      c.why = why;
     } else {
       c.found = *seg;
       c.offset_px = Line2d::through_points(c.predicted[0], c.predicted[1]).signed_distance(0.5 * ((*seg)[0] + (*seg)[1]));
@@ -82,12 +101,6 @@ std::vector<EdgePairCandidate> find_edge_pairs_smoothed(const cv::Mat& smooth, c
     out.push_back(c);
   }
   return out;
-}
-
-std::vector<EdgePairCandidate> find_edge_pairs(const cv::Mat& grey, const Camera& cam, const std::vector<ModelEdge>& edges,
-                                               const EdgePairSearchOptions& o) {
-  o.check();
-  return find_edge_pairs_smoothed(tracking::smoothed_for_edge_search(grey, o.edge_blur_px), cam, edges, o);
 }
 
 calib::LinePairSet line_pairs_of(const std::vector<EdgePairCandidate>& candidates) {

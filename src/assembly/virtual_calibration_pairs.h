@@ -34,6 +34,11 @@ struct EdgePairSearchOptions {
   double min_edge_length_px = 120.0;  // shorter predicted stretches are not searched
   double edge_blur_px = 2.0;          // smoothing before the profiles
   double min_edge_step = 0.6;         // grey levels over 2 px
+  // Where that finds nothing, the edge spread over tens of px by the depth of field (the block's
+  // dark front against the dark background: 7 grey levels over 60 px, 0.25 over 2 px): smoothed
+  // by coarse_blur_px and measured over 2 * coarse_half_baseline_px. 0: no second look.
+  double coarse_blur_px = 6.0;
+  int coarse_half_baseline_px = 6;
   void check() const;                 // throws loupe::Error naming the bad option
 };
 
@@ -43,17 +48,13 @@ struct EdgePairCandidate {
   std::array<Eigen::Vector2d, 2> predicted;  // that stretch's ends (px), when in view
   std::optional<std::array<Eigen::Vector2d, 2>> found;  // the image edge (px)
   std::string why;                           // why none was found
+  bool coarse = false;                       // found at the coarse scale
   double offset_px = 0.0;  // the found edge's midpoint from the predicted line (signed)
 };
 
 // Searches every edge near its prediction through `cam` in `grey` (CV_8UC1).
 std::vector<EdgePairCandidate> find_edge_pairs(const cv::Mat& grey, const Camera& cam, const std::vector<ModelEdge>& edges,
                                                const EdgePairSearchOptions& options = {});
-// The same on an image already smoothed (tracking::smoothed_for_edge_search).
-std::vector<EdgePairCandidate> find_edge_pairs_smoothed(const cv::Mat& smooth, const Camera& cam,
-                                                        const std::vector<ModelEdge>& edges,
-                                                        const EdgePairSearchOptions& options);
-
 // The stretch of a model edge inside the image (margin px in), through `cam`; nothing when it is
 // shorter than 2 samples.
 std::optional<std::array<Eigen::Vector2d, 2>> edge_in_view(const Camera& cam, const ModelEdge& edge, double margin_px);

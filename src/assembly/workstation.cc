@@ -440,7 +440,9 @@ void Workstation::clear_fault() {
 void Workstation::start_procedure(const std::string& name, bool step_mode) {
   enqueue(
       [this, name, step_mode] {
-        if (wizard_) throw Error("cannot start " + name + ": the calibration wizard is open (close it first)");
+        if (wizard_ || virtual_wizard_) {
+          throw Error("cannot start " + name + ": the calibration wizard is open (close it first)");
+        }
         if (procedure_) finish_procedure();
         if (const auto f = motion_.load()->fault()) throw Error("cannot start " + name + ": fault latched (" + *f + ")");
         if (replay_) {  // back to the live bench
@@ -548,6 +550,11 @@ void Workstation::open_wizard(const std::string& camera, const std::optional<cal
         if (replay_) throw Error("calibration wizard: close the replay first");
         const std::filesystem::path set_file = calibration_set_file();
         wizard_.reset();
+        virtual_wizard_.reset();
+        {
+          std::lock_guard lock(mutex_);
+          state_.virtual_wizard.reset();
+        }
         wizard_ =
             std::make_unique<WorkstationWizard>(*bench_, camera, options_.calibration_target_model, set_file, board);
         LOUPE_LOG(kInfo, "calibration wizard: " << camera << " (saves into " << set_file.string() << ")");
@@ -588,9 +595,81 @@ void Workstation::save_jacobians() {
 void Workstation::close_wizard() {
   enqueue([this] {
     wizard_.reset();
+    virtual_wizard_.reset();
     std::lock_guard lock(mutex_);
     state_.wizard.reset();
+    state_.virtual_wizard.reset();
   });
+}
+
+std::string Workstation::wizard_camera() const {
+  if (wizard_) return wizard_->camera();
+  if (virtual_wizard_) return virtual_wizard_->camera();
+  return "";
+}
+
+void Workstation::open_virtual_wizard(const std::string& camera) {
+  enqueue(
+      [this, camera] {
+        if (replay_) throw Error("calibration wizard: close the replay first");
+        const std::filesystem::path set_file = calibration_set_file();
+        auto w = std::make_unique<VirtualCameraWizard>(*bench_, camera, set_file);
+        // Step 1 lets go of the target (the bench's parts come back into view).
+        wizard_.reset();
+        virtual_wizard_ = std::move(w);
+        if (last_full_.count(camera)) virtual_wizard_->on_frame(last_full_[camera]);
+        LOUPE_LOG(kInfo, "calibration wizard, virtual camera: " << camera << " (saves into " << set_file.string() << ")");
+        std::lock_guard lock(mutex_);
+        state_.wizard.reset();
+        state_.virtual_wizard = virtual_wizard_->status();
+      },
+      true, "calibration wizard");
+}
+
+void Workstation::virtual_command(const std::string& what, std::function<void(VirtualCameraWizard&)> fn) {
+  enqueue([this, what, fn = std::move(fn)] {
+    if (!virtual_wizard_) throw Error(what + ": the virtual camera step of the wizard is not open");
+    try {
+      fn(*virtual_wizard_);
+    } catch (const std::exception& e) {
+      std::lock_guard lock(mutex_);
+      state_.virtual_wizard = virtual_wizard_->status();
+      state_.virtual_wizard->error = e.what();
+      throw;
+    }
+    std::lock_guard lock(mutex_);
+    state_.virtual_wizard = virtual_wizard_->status();
+  });
+}
+
+void Workstation::virtual_find_pairs() {
+  virtual_command("find pairs", [](VirtualCameraWizard& w) { w.find_pairs(); });
+}
+void Workstation::virtual_accept(int pair, bool on) {
+  virtual_command("accept", [pair, on](VirtualCameraWizard& w) { w.set_accepted(static_cast<std::size_t>(std::max(pair, 0)), on); });
+}
+void Workstation::virtual_pick_edge(const Eigen::Vector2d& pixel) {
+  virtual_command("pick an edge", [pixel](VirtualCameraWizard& w) { w.pick_edge(pixel); });
+}
+void Workstation::virtual_make_pair(const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+  virtual_command("make a pair", [p, q](VirtualCameraWizard& w) { w.make_pair(p, q); });
+}
+void Workstation::virtual_solve() {
+  virtual_command("calibrate the virtual camera", [](VirtualCameraWizard& w) { w.solve(); });
+}
+void Workstation::virtual_save() {
+  virtual_command("save the virtual camera", [this](VirtualCameraWizard& w) {
+    w.save();
+    show_calibration_of(w.camera());
+  });
+}
+
+void Workstation::show_calibration_of(const std::string& camera) {
+  const OverlayCamera oc = bench_->overlay_camera(camera);
+  std::lock_guard lock(mutex_);
+  feeds_[camera].calibrated = oc.calibrated;
+  feeds_[camera].calibration_note = oc.note;
+  state_.calibration_file = bench_->calibration_file().string();
 }
 
 void Workstation::wizard_command(const std::string& what, std::function<void(WorkstationWizard&)> fn) {
@@ -628,12 +707,7 @@ void Workstation::wizard_apply_advice(int index) {
 void Workstation::wizard_save() {
   wizard_command("save", [this](WorkstationWizard& w) {
     w.save();
-    // The overlay draws through the new calibration from now on.
-    const OverlayCamera oc = bench_->overlay_camera(w.camera());
-    std::lock_guard lock(mutex_);
-    feeds_[w.camera()].calibrated = oc.calibrated;
-    feeds_[w.camera()].calibration_note = oc.note;
-    state_.calibration_file = bench_->calibration_file().string();
+    show_calibration_of(w.camera());
   });
 }
 
@@ -725,6 +799,7 @@ void Workstation::worker_main() {
   }
   motion_ = nullptr;
   wizard_.reset();
+  virtual_wizard_.reset();
   replay_.reset();
   procedure_.reset();
   bench_.reset();
@@ -833,6 +908,18 @@ void Workstation::finish_procedure() {
       lines.push_back(text);
     }
     if (!r.optical_axis_note.empty()) lines.push_back("optical axes: " + r.optical_axis_note);
+    std::string signs = "sign check against the bench file (cosine of fitted and nominal columns):";
+    for (const AxisSignCheck& a : r.sign_checks) {
+      std::snprintf(text, sizeof text, " %s %+.2f", a.axis.c_str(), a.cosine);
+      signs += a.note.empty() ? text : " " + a.axis + " (" + a.note + ")";
+    }
+    lines.push_back(signs);
+    for (const AxisSignCheck& a : r.sign_checks) {
+      if (a.note.empty() && !a.agrees) {
+        lines.push_back("AXIS " + a.axis + " MOVES THE IMAGES AGAINST THE BENCH FILE: its direction is reversed (wiring, the "
+                        "controller's sign or the bench file); check it before aligning");
+      }
+    }
     std::lock_guard lock(mutex_);
     state_.jacobians_summary = lines;
     state_.jacobians_saved.clear();
@@ -881,6 +968,17 @@ void Workstation::publish_procedure() {
   p.history = procedure_->history();
   p.feature_lines = procedure_->feature_lines();
   p.abort_requested = abort_requested_;
+  if (const auto* run = dynamic_cast<const JacobianCalibrationRun*>(procedure_.get())) {
+    const JacobianCalibrationResult& r = run->progress();
+    JacobianLiveShown live;
+    live.rotation_axes = r.rotation_axes;
+    live.translation_axes = r.translation_axes;
+    live.rotation_samples = r.rotation_samples;
+    live.translation_samples = r.translation_samples;
+    live.done = run->measurements_done();
+    live.total = run->total_measurements();
+    p.jacobian_live = std::move(live);
+  }
 }
 
 void Workstation::publish_axes() {
@@ -920,7 +1018,8 @@ void Workstation::grab_next_camera() {
     cameras = state_.cameras;
   }
   if (cameras.empty()) return;
-  const std::string cam = wizard_ ? wizard_->camera() : cameras[next_camera_++ % cameras.size()];
+  const std::string open = wizard_camera();
+  const std::string cam = !open.empty() ? open : cameras[next_camera_++ % cameras.size()];
   {
     // A failing camera is retried once a second, not every turn.
     std::lock_guard lock(mutex_);
@@ -936,6 +1035,11 @@ void Workstation::grab_next_camera() {
     if (wizard_) {
       wizard_->on_frame(frame);
       publish_wizard();
+    }
+    if (virtual_wizard_) {
+      virtual_wizard_->on_frame(grey);
+      std::lock_guard lock(mutex_);
+      state_.virtual_wizard = virtual_wizard_->status();
     }
   } catch (const std::exception& e) {
     std::lock_guard lock(mutex_);

@@ -31,6 +31,7 @@
 #include "assembly/procedure.h"
 #include "assembly/view_window.h"
 #include "assembly/workstation_bench.h"
+#include "assembly/virtual_camera_wizard.h"
 #include "assembly/workstation_wizard.h"
 #include "core/log.h"
 #include "hw/bench.h"
@@ -80,6 +81,14 @@ struct AxisState {
   hw::AxisLimits limits;
 };
 
+// A Jacobian calibration run's measured moves so far: the wizard's step 3 plots each axis's
+// measured image change against the move commanded.
+struct JacobianLiveShown {
+  std::vector<std::string> rotation_axes, translation_axes;
+  std::vector<calib::JacobianSample> rotation_samples, translation_samples;
+  int done = 0, total = 0;  // measured moves
+};
+
 struct ProcedureStatus {
   std::string name;
   ProcedureState state = ProcedureState::kReady;
@@ -96,6 +105,7 @@ struct ProcedureStatus {
   bool paused = false;  // between cycles, at the operator's request
   std::string session_dir;
   std::string report;  // report.html in the session folder, once the procedure finished
+  std::optional<JacobianLiveShown> jacobian_live;  // while a Jacobian calibration runs (and after)
 };
 
 // A point measured by clicking a view: the ray of the pixel through the overlay's camera cast
@@ -151,6 +161,8 @@ struct WorkstationState {
   std::optional<PointMeasurement> first_point, second_point;
   // The calibration wizard, while it is open (its camera is the only one grabbed then).
   std::optional<WizardStatus> wizard;
+  // Step 2 of the wizard, paper 002's virtual camera, while it is open (its camera alone is grabbed).
+  std::optional<VirtualWizardStatus> virtual_wizard;
   std::string calibration_target_model;  // the chessboard the wizard uses
   // Step 3 of the wizard: the last successful Jacobian calibration run, until it is saved.
   std::vector<std::string> jacobians_summary;  // empty: none to save
@@ -248,6 +260,16 @@ class Workstation {
   void wizard_solve();
   void wizard_apply_advice(int index);
   void wizard_save();
+  // The calibration wizard, step 2 (paper 002's virtual camera) for the eye-in-hand camera, once
+  // its intrinsics are in the set; it closes step 1. While it is open only that camera is grabbed,
+  // and procedures are refused. close_wizard() closes it too.
+  void open_virtual_wizard(const std::string& camera);
+  void virtual_find_pairs();
+  void virtual_accept(int pair, bool on);
+  void virtual_pick_edge(const Eigen::Vector2d& pixel);  // full-image px
+  void virtual_make_pair(const Eigen::Vector2d& p, const Eigen::Vector2d& q);
+  void virtual_solve();
+  void virtual_save();
   // Writes the last successful Jacobian calibration run (paper 000) into the calibration set.
   void save_jacobians();
 
@@ -295,6 +317,12 @@ class Workstation {
   struct Replay;
   std::unique_ptr<Replay> replay_;
   std::unique_ptr<WorkstationWizard> wizard_;
+  std::unique_ptr<VirtualCameraWizard> virtual_wizard_;
+  void virtual_command(const std::string& what, std::function<void(VirtualCameraWizard&)> fn);
+  // After a save: the camera's view shows it calibrated, through the new calibration.
+  void show_calibration_of(const std::string& camera);
+  // The camera a wizard step has open, or "".
+  std::string wizard_camera() const;
   std::optional<JacobianCalibrationResult> last_jacobians_;
   // The calibration set the wizard saves into: the bench's, or out_dir/calibration.yml.
   std::filesystem::path calibration_set_file() const;

@@ -226,7 +226,10 @@ OverlayCamera WorkstationBench::overlay_camera(const std::string& name, const Sc
       PinholeIntrinsics k = PinholeIntrinsics::from_K(c.virtual_camera->K);
       if (c.intrinsics) k.distortion = c.intrinsics->intrinsics.distortion;
       out.camera.intrinsics = k;
-      out.camera.cam_from_world = c.virtual_camera->cam_from_world;
+      // The entry holds the camera at the stages' initial positions; it moves with the stage that
+      // moved its nominal pose since (CCD-3 rides on the carrier).
+      const Eigen::Isometry3d nominal_initial = overlay_scene_at({}).camera(name).cam_from_world;
+      out.camera.cam_from_world = c.virtual_camera->cam_from_world * nominal_initial.inverse() * out.camera.cam_from_world;
       out.calibrated = true;
       out.note = "virtual camera, residual " + fixed(c.virtual_camera->residual_px, 2) + " px (" +
                  stamp_and_age(calibration_->created_utc) + ")";

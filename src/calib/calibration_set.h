@@ -15,7 +15,8 @@
 //     - name: CCD-3
 //       intrinsics: {image_width, image_height, camera_matrix 3x3, distortion_coefficients 5x1,
 //                    avg_reprojection_error (px)}                               (optional)
-//       virtual: {cam_from_world_mm 4x4 (translation mm), camera_matrix 3x3,
+//       virtual: {cam_from_world_mm 4x4 (translation mm; with the bench's stages at their initial
+//                 positions, for a camera a stage carries), camera_matrix 3x3,
 //                 psi_eye_mm 3x1, psi_alpha_rad, psi_beta_rad, psi_gamma_rad, psi_alpha_x_px,
 //                 psi_alpha_y_px, psi_s_px, psi_u0_px, psi_v0_px, residual_px,
 //                 check_point_error_px (optional)}                             (optional)

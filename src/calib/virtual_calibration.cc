@@ -111,6 +111,7 @@ void run_virtual_stages(const LinePairSet& ideal, double u0, double v0, const Vi
     st.iterations = rep.iterations;
     st.rms_before_px = rms(r0, sigma);
     st.rms_after_px = rms(r1, sigma);
+    st.psi_after = psi;
     st.converged = rep.converged;
     st.stop_reason = rep.stop_reason;
     LOUPE_LOG(kDebug, "virtual calibration stage " << name << ": " << rep.iterations << " iterations, rms h "
@@ -184,6 +185,7 @@ void refine_full_pose_and_k(const LinePairSet& ideal, const VirtualCalibrationOp
   st.iterations = rep.iterations;
   st.rms_before_px = rms(r0v, sigma);
   st.rms_after_px = rms(r1, sigma);
+  st.psi_after = result.psi;
   st.converged = rep.converged;
   st.stop_reason = rep.stop_reason;
   result.stages.push_back(st);

@@ -43,6 +43,7 @@ struct VirtualCalibrationStage {
   std::vector<std::string> parameters;  // names with units (psi_name)
   int iterations = 0;
   double rms_before_px = 0.0, rms_after_px = 0.0;  // rms of h
+  VirtualPsi psi_after;                            // Psi when the stage ended
   bool converged = false;
   std::string stop_reason;
 };

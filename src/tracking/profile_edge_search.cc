@@ -12,7 +12,8 @@ namespace loupe::tracking {
 
 std::optional<std::array<Eigen::Vector2d, 2>> search_profile_edge(const cv::Mat& smooth, const Eigen::Vector2d& p,
                                                                   const Eigen::Vector2d& q, double max_offset_px,
-                                                                  double min_step, std::string& why) {
+                                                                  double min_step, std::string& why, int half_baseline_px) {
+  if (half_baseline_px < 1) throw Error("search_profile_edge: half_baseline_px must be >= 1");
   if (smooth.type() != CV_32FC1) throw Error("search_profile_edge: expected a CV_32FC1 image");
   if (!p.allFinite() || !q.allFinite() || (q - p).norm() < 1.0) {
     why = "the predicted segment is shorter than 1 px";
@@ -32,12 +33,15 @@ std::optional<std::array<Eigen::Vector2d, 2>> search_profile_edge(const cv::Mat&
   std::vector<Eigen::Vector2d> centres;
   for (int k = 0; k < stations; ++k) {
     const Eigen::Vector2d c = p + (length * (k + 0.5) / stations) * d;
+    const int h = half_baseline_px;
     std::vector<double> g;
-    for (double t = -max_offset_px - 1; t <= max_offset_px + 1 + 1e-9; t += 1.0) g.push_back(at(c + t * n));
+    for (double t = -max_offset_px - h; t <= max_offset_px + h + 1e-9; t += 1.0) g.push_back(at(c + t * n));
+    const auto hs = static_cast<std::size_t>(h);
+    auto grad = [&](std::size_t i) { return i >= hs && i + hs < g.size() ? std::abs(g[i + hs] - g[i - hs]) : 0.0; };
     double best = 0;
     std::size_t bi = 0;
-    for (std::size_t i = 1; i + 1 < g.size(); ++i) {
-      const double s = std::abs(g[i + 1] - g[i - 1]);
+    for (std::size_t i = hs; i + hs < g.size(); ++i) {
+      const double s = grad(i);
       if (std::isfinite(s) && s > best) {
         best = s;
         bi = i;
@@ -45,10 +49,9 @@ std::optional<std::array<Eigen::Vector2d, 2>> search_profile_edge(const cv::Mat&
     }
     if (bi == 0 || best < min_step) continue;
     // Sub-pixel: a parabola through the gradient's peak and its neighbours.
-    auto grad = [&](std::size_t i) { return i >= 1 && i + 1 < g.size() ? std::abs(g[i + 1] - g[i - 1]) : 0.0; };
     const double gm = grad(bi - 1), g0 = grad(bi), gp = grad(bi + 1), den = gm - 2 * g0 + gp;
-    const double shift = std::abs(den) > 1e-12 ? std::clamp(0.5 * (gm - gp) / den, -0.5, 0.5) : 0.0;
-    offsets.push_back(-max_offset_px - 1 + static_cast<double>(bi) + shift);
+    const double shift = std::isfinite(den) && std::abs(den) > 1e-12 ? std::clamp(0.5 * (gm - gp) / den, -0.5, 0.5) : 0.0;
+    offsets.push_back(-max_offset_px - h + static_cast<double>(bi) + shift);
     steps.push_back(best);
     centres.push_back(c);
   }

@@ -14,12 +14,15 @@
 
 namespace loupe::tracking {
 
-// `smooth`: CV_32FC1. Returns the segment found (its endpoints on the fitted line, at the first
-// and last station that agreed), or nothing with the reason in `why` (too few stations see a
-// step of at least min_step grey levels over 2 px, or they disagree).
+// `smooth`: CV_32FC1. The change across is measured over 2 * half_baseline_px (1: neighbours;
+// wider for edges spread over tens of px, smoothed as widely). Returns the segment found (its
+// endpoints on the fitted line, at the first and last station that agreed), or nothing with the
+// reason in `why` (too few stations see a step of at least min_step grey levels over that
+// baseline, or they disagree).
 std::optional<std::array<Eigen::Vector2d, 2>> search_profile_edge(const cv::Mat& smooth, const Eigen::Vector2d& p,
                                                                   const Eigen::Vector2d& q, double max_offset_px,
-                                                                  double min_step, std::string& why);
+                                                                  double min_step, std::string& why,
+                                                                  int half_baseline_px = 1);
 
 // The grey image as search_profile_edge wants it: CV_32F, Gaussian-smoothed by blur_px (0: none).
 // Throws loupe::Error for an image that is not single-channel.

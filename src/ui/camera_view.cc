@@ -90,7 +90,11 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, const as
     centre_v_ = ev - (io.MousePos.y - origin.y - vh / 2) / z;
     zoom_ = z;
   }
-  if (ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
+  // The wizard's step 2 on this camera: a click picks a model edge, then a drag pairs it.
+  const assembly::VirtualWizardStatus* step2 =
+      st.virtual_wizard && st.virtual_wizard->camera == camera_ ? &*st.virtual_wizard : nullptr;
+  const bool drawing_pair = step2 && step2->picked_edge >= 0;
+  if (!drawing_pair && ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
     centre_u_ -= io.MouseDelta.x / zoom_;
     centre_v_ -= io.MouseDelta.y / zoom_;
   }
@@ -133,10 +137,43 @@ std::optional<PixelReadout> CameraView::draw(assembly::Workstation& ws, const as
       }
     }
   }
-  // A click (no drag) measures the point under it; shift-click a second one.
-  if (ImGui::IsItemDeactivated() && io.MouseDragMaxDistanceSqr[0] < 9.0f) {
+  // A click (no drag) measures the point under it; shift-click a second one. In the wizard's
+  // step 2 it picks the model edge under it, and a drag along an image edge pairs the two.
+  if (ImGui::IsItemDeactivated()) {
     const auto [eu, ev] = to_edge(io.MousePos);
-    ws.measure(camera_, Eigen::Vector2d(eu - 0.5, ev - 0.5), io.KeyShift);
+    const Eigen::Vector2d at(eu - 0.5, ev - 0.5);
+    if (io.MouseDragMaxDistanceSqr[0] < 9.0f) {
+      if (step2) {
+        ws.virtual_pick_edge(at);
+      } else {
+        ws.measure(camera_, at, io.KeyShift);
+      }
+    } else if (drawing_pair) {
+      const auto [su, sv] = to_edge(io.MouseClickedPos[0]);
+      ws.virtual_make_pair(Eigen::Vector2d(su - 0.5, sv - 0.5), at);
+    }
+  }
+  if (drawing_pair && ImGui::IsItemActive() && ImGui::IsMouseDragging(ImGuiMouseButton_Left)) {
+    dl->AddLine(io.MouseClickedPos[0], io.MousePos, IM_COL32(255, 80, 255, 255), 2.0f);
+  }
+  // Step 2's lines: each model edge as the start camera predicts it (amber; the picked one
+  // magenta), the image edge paired with it (cyan, red when flagged, grey when dropped) and,
+  // after a solve, the model edge through the calibrated camera (green).
+  if (step2) {
+    const auto& vw2 = *step2;
+    auto line = [&](const std::array<Eigen::Vector2d, 2>& e, ImU32 colour, float width) {
+      dl->AddLine(to_screen(e[0].x() + 0.5, e[0].y() + 0.5), to_screen(e[1].x() + 0.5, e[1].y() + 0.5), colour, width);
+    };
+    for (std::size_t i = 0; i < vw2.pairs.size(); ++i) {
+      const auto& p = vw2.pairs[i];
+      const bool picked = vw2.picked_edge == static_cast<int>(i);
+      if (p.in_view) line(p.predicted, picked ? IM_COL32(255, 80, 255, 255) : IM_COL32(255, 190, 40, 200), picked ? 3.0f : 1.5f);
+      if (p.found) {
+        line(p.image, !p.accepted ? IM_COL32(150, 150, 150, 200) : p.flagged ? IM_COL32(255, 60, 50, 255) : IM_COL32(40, 220, 255, 230),
+             2.0f);
+      }
+      if (vw2.solve && (p.after[1] - p.after[0]).norm() > 0) line(p.after, IM_COL32(80, 255, 80, 220), 1.5f);
+    }
   }
   // The procedure's last measured feature lines: predicted (amber) beside detected (cyan).
   if (st.procedure) {

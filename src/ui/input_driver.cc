@@ -2,6 +2,7 @@
 
 #include <imgui.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace loupe::ui {
@@ -34,6 +35,16 @@ void InputDriver::scroll_at(float x, float y, float wheel) {
   a.x = x;
   a.y = y;
   a.wheel = wheel;
+  actions_.push_back(a);
+}
+
+void InputDriver::drag(float x0, float y0, float x1, float y1) {
+  Action a;
+  a.kind = Action::Kind::kDrag;
+  a.x = x0;
+  a.y = y0;
+  a.x1 = x1;
+  a.y1 = y1;
   actions_.push_back(a);
 }
 
@@ -71,6 +82,17 @@ void InputDriver::apply(ImGuiIO& io, const WidgetRects& rects) {
       io.KeysDown[a.key] = a.phase == 0;
       if (++a.phase == 2) actions_.pop_front();
       break;
+    case Action::Kind::kDrag: {
+      // 0: over the start; 1: press; 2..9: move with the button held; 10: release at the end.
+      constexpr int kMoves = 8;
+      const float t = std::clamp(static_cast<float>(a.phase - 1) / kMoves, 0.0f, 1.0f);
+      last_x_ = a.x + t * (a.x1 - a.x);
+      last_y_ = a.y + t * (a.y1 - a.y);
+      io.MousePos = ImVec2(last_x_, last_y_);
+      io.MouseDown[0] = a.phase >= 1 && a.phase <= kMoves + 1;
+      if (++a.phase == kMoves + 3) actions_.pop_front();
+      break;
+    }
     case Action::Kind::kScroll:
       last_x_ = a.x;
       last_y_ = a.y;

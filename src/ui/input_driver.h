@@ -19,6 +19,8 @@ class InputDriver {
   void click_at(float x, float y);
   void press_key(int glfw_key);
   void scroll_at(float x, float y, float wheel);
+  // Press at (x0, y0), move to (x1, y1) over several frames with the button held, release there.
+  void drag(float x0, float y0, float x1, float y1);
   bool idle() const { return actions_.empty(); }
   // The last click whose widget was not drawn (its ID), for the test's message.
   const std::string& missing_widget() const { return missing_; }
@@ -29,9 +31,10 @@ class InputDriver {
 
  private:
   struct Action {
-    enum class Kind { kClick, kKey, kScroll } kind = Kind::kClick;
+    enum class Kind { kClick, kKey, kScroll, kDrag } kind = Kind::kClick;
     std::string widget;
     float x = 0, y = 0, wheel = 0;
+    float x1 = 0, y1 = 0;  // a drag's end
     int key = 0;
     int phase = 0;
     int waited = 0;

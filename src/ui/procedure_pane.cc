@@ -133,6 +133,7 @@ void WorkstationWindow::draw_procedure(const assembly::WorkstationState& s) {
   }
   if (!s.jacobians_saved.empty()) ImGui::TextColored(ImVec4(0.4f, 0.9f, 0.4f, 1), "Jacobians saved into %s", s.jacobians_saved.c_str());
   draw_pending(p, s);
+  if (p.jacobian_live) draw_jacobian_live(*p.jacobian_live);  // below Save and the pending move
   if (!p.last_estimate.is_null()) {
     ImGui::Text("Estimate (cycle %d, %s):", p.last_estimate.value("step", 0),
                 p.last_estimate.value("what", std::string()).c_str());

@@ -74,6 +74,8 @@ void WorkstationWindow::draw_wizard_start(const assembly::WorkstationState& s) {
     }
     ws_.open_wizard(wizard_camera_, board);
   }
+  ImGui::SameLine();
+  if (button("Virtual camera...", "virtual_open")) ws_.open_virtual_wizard(wizard_camera_);
   // The board: the bench's chessboard scaled to the camera, or the operator's own.
   ImGui::Checkbox("the bench's chessboard", &wizard_bench_board_);
   rects_.record_last_item("wizard_bench_board");
@@ -93,8 +95,8 @@ void WorkstationWindow::draw_wizard(const assembly::WorkstationState& s) {
   ImGui::TextColored(ImVec4(0.5f, 0.8f, 1, 1), "Calibration wizard: %s", w.camera.c_str());
   ImGui::SameLine();
   if (button("Close", "wizard_close")) ws_.close_wizard();
-  ImGui::TextDisabled("Step 1 of 3: intrinsics (Zhang). Steps 2 (virtual camera) and 3 (Jacobians):");
-  ImGui::TextDisabled("  loupe calib virtual / loupe calib jacobians for now.");
+  ImGui::TextDisabled("Step 1 of 3: intrinsics (Zhang). Step 2: the virtual camera (paper 002's eye-in-hand");
+  ImGui::TextDisabled("camera), once these are saved. Step 3: the Jacobian calibration among the procedures.");
   ImGui::TextWrapped("Target: %s. Saves into %s", w.board.c_str(), w.set_file.c_str());
   ImGui::Separator();
 
@@ -198,7 +200,10 @@ void WorkstationWindow::draw_wizard(const assembly::WorkstationState& s) {
       ImGui::TextDisabled("Save: once the light is green");
     }
   }
-  if (!w.saved.empty()) ImGui::TextColored(ImVec4(0.4f, 0.9f, 0.4f, 1), "saved into %s", w.saved.c_str());
+  if (!w.saved.empty()) {
+    ImGui::TextColored(ImVec4(0.4f, 0.9f, 0.4f, 1), "saved into %s", w.saved.c_str());
+    if (button("Next: the virtual camera", "wizard_next")) ws_.open_virtual_wizard(w.camera);
+  }
 }
 
 }  // namespace loupe::ui

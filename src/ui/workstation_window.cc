@@ -142,7 +142,8 @@ void WorkstationWindow::draw_views(const assembly::WorkstationState& s, float x,
   // While the wizard runs only its camera is grabbed: it gets the whole area.
   std::vector<CameraView*> shown;
   for (auto& v : views_) {
-    if (!s.wizard || v.camera() == s.wizard->camera) shown.push_back(&v);
+    const std::string open = s.wizard ? s.wizard->camera : s.virtual_wizard ? s.virtual_wizard->camera : "";
+    if (open.empty() || v.camera() == open) shown.push_back(&v);
   }
   // A grid of views: as many columns as fit the cameras best.
   const int n = static_cast<int>(shown.size());
@@ -178,6 +179,10 @@ void WorkstationWindow::draw_side(const assembly::WorkstationState& s, float x, 
   if (s.ready && s.wizard) {
     ImGui::BeginChild("wizard", ImVec2(-1, -1), true);
     draw_wizard(s);
+    ImGui::EndChild();
+  } else if (s.ready && s.virtual_wizard) {
+    ImGui::BeginChild("wizard", ImVec2(-1, -1), true);
+    draw_virtual_wizard(s);
     ImGui::EndChild();
   } else if (s.ready) {
     // Stages above, the procedure below, each scrolling on its own so that the pending move's

@@ -40,6 +40,8 @@ class WorkstationWindow {
   void draw_replay(const assembly::WorkstationState& s);
   void draw_wizard_start(const assembly::WorkstationState& s);  // wizard_pane.cc
   void draw_wizard(const assembly::WorkstationState& s);
+  void draw_virtual_wizard(const assembly::WorkstationState& s);  // virtual_wizard_pane.cc
+  void draw_jacobian_live(const assembly::JacobianLiveShown& live);  // jacobian_live_plot.cc
   void draw_log(float x, float y, float w, float h);
   void draw_status(const assembly::WorkstationState& s, float x, float y, float w, float h);
   bool button(const char* label, const std::string& id, float width = 0);

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/line2d.h"
+
 #include <cstdlib>
 #include <unistd.h>
 #include <filesystem>
@@ -212,6 +214,13 @@ class GuiOnPaper000Bench : public Gui {
 // the truth.
 TEST_F(GuiOnPaper000Bench, JacobiansThenAlign000InStepModeToTheInsertion) {
   click("proc_run");
+  // Half way: the live plot of each axis's image change against the move commanded.
+  ASSERT_TRUE(app_->run_until([&] {
+    const auto s = ws().state();
+    return s.procedure && s.procedure->jacobian_live && s.procedure->jacobian_live->total > 0 &&
+           2 * s.procedure->jacobian_live->done >= s.procedure->jacobian_live->total;
+  }, 400));
+  app_->screenshot(artifact("gui_jacobians_live.png"));
   ASSERT_TRUE(app_->run_until([&] {
     const auto s = ws().state();
     return s.procedure && assembly::is_finished(s.procedure->state);
@@ -220,6 +229,19 @@ TEST_F(GuiOnPaper000Bench, JacobiansThenAlign000InStepModeToTheInsertion) {
   EXPECT_EQ(ws().state().procedure->name, "jacobian calibration");
   // The wizard's step 3: the run's Jacobians, with their conditioning, into the calibration set.
   ASSERT_FALSE(ws().state().jacobians_summary.empty());
+  // Its live plot: every measured move, per axis; and the sign check of each axis.
+  const auto live = ws().state().procedure->jacobian_live;
+  ASSERT_TRUE(live);
+  EXPECT_EQ(live->done, live->total);
+  EXPECT_EQ(live->rotation_axes.size(), 3u);
+  EXPECT_FALSE(live->rotation_samples.empty());
+  EXPECT_FALSE(live->translation_samples.empty());
+  bool signs = false;
+  for (const auto& line : ws().state().jacobians_summary) {
+    signs |= line.find("sign check") != std::string::npos;
+    EXPECT_EQ(line.find("AGAINST THE BENCH FILE"), std::string::npos) << line;
+  }
+  EXPECT_TRUE(signs);
   app_->screenshot(artifact("gui_jacobians_done.png"));
   click("save_jacobians");
   ASSERT_TRUE(app_->run_until([&] { return !ws().state().jacobians_saved.empty(); }, 30)) << ws().state().message;
@@ -336,8 +358,83 @@ TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
   EXPECT_NEAR(k.fy / truth.pinhole().fy, 1.0, 0.01);
   EXPECT_TRUE(ws().feed("CCD-3").calibrated) << "the overlay draws through the new calibration";
   EXPECT_FALSE(std::filesystem::exists(out_ / "wizard" / "CCD-3_views.json")) << "a finished calibration is not resumed";
+
+  // Step 2 in the same window: the virtual camera, from the intrinsics just saved.
+  click("wizard_next");
+  ASSERT_TRUE(app_->run_until([&] {
+    const auto& v = ws().state().virtual_wizard;
+    return v && v->have_frame;
+  }, 60)) << ws().state().message;
+  EXPECT_FALSE(ws().state().wizard) << "step 1 closed";
+  click("virtual_find");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().virtual_wizard->accepted >= 5; }, 60))
+      << ws().state().virtual_wizard->message;
+  // A pair by hand: click the rod's first silhouette in the view, then drag 4 px beside its image
+  // edge; the pair snaps to the edge (tests/assembly/gl/virtual_camera_wizard_test.cc checks the
+  // snap itself to 0.5 px on the block's top edge).
+  const auto pairs = ws().state().virtual_wizard->pairs;
+  std::size_t edge = 0;
+  while (edge < pairs.size() && !(pairs[edge].found && pairs[edge].edge == "rod silhouette 1")) ++edge;
+  ASSERT_LT(edge, pairs.size());
+  const auto view = app_->window().rects().find("view:CCD-3");
+  ASSERT_TRUE(view);
+  const cv::Size sensor = ws().feed("CCD-3").sensor;
+  const float fit = std::min((view->x1 - view->x0) / sensor.width, (view->y1 - view->y0) / sensor.height);
+  auto screen = [&](const Eigen::Vector2d& px) {
+    return std::pair<float, float>{view->cx() + fit * static_cast<float>(px.x() + 0.5 - sensor.width / 2.0),
+                                   view->cy() + fit * static_cast<float>(px.y() + 0.5 - sensor.height / 2.0)};
+  };
+  const auto& e = pairs[edge];
+  const auto [mx, my] = screen(0.5 * (e.predicted[0] + e.predicted[1]));
+  app_->driver().click_at(mx, my);
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().virtual_wizard->picked_edge == static_cast<int>(edge); }, 20))
+      << ws().state().virtual_wizard->message;
+  const Eigen::Vector2d d = (e.image[1] - e.image[0]).normalized(), n(-d.y(), d.x());
+  // Along its middle half: its ends meet the block's top edge and the rod's blurred end face.
+  const auto [ax, ay] = screen(e.image[0] + 0.25 * (e.image[1] - e.image[0]) + 4.0 * n);
+  const auto [bx, by] = screen(e.image[0] + 0.75 * (e.image[1] - e.image[0]) + 4.0 * n);
+  app_->driver().drag(ax, ay, bx, by);
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().virtual_wizard->pairs[edge].manual; }, 20))
+      << ws().state().message << " / " << ws().state().virtual_wizard->message;
+  const auto made = ws().state().virtual_wizard->pairs[edge];
+  const Line2d found = Line2d::through_points(e.image[0], e.image[1]);
+  // On the same edge as the automatic pair, within the snap's 5 px. Along the rod's blurred
+  // silhouette the two searches differ by 2-4 px (measured 2026-12-20; the automatic one's 160 px
+  // of profiles against the snap's 10): not yet understood.
+  const double mid = std::abs(found.signed_distance(0.5 * (made.image[0] + made.image[1])));
+  std::printf("by hand: (%.1f, %.1f)-(%.1f, %.1f), its middle %.2f px from the automatic pair's line\n", made.image[0].x(),
+              made.image[0].y(), made.image[1].x(), made.image[1].y(), mid);
+  EXPECT_LT(std::abs(found.signed_distance(made.image[0])), 5.0);
+  EXPECT_LT(std::abs(found.signed_distance(made.image[1])), 5.0);
+
+  click("virtual_solve");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().virtual_wizard->solve.has_value(); }, 60));
+  const assembly::VirtualSolveShown v = *ws().state().virtual_wizard->solve;
+  app_->screenshot(artifact("gui_wizard_virtual.png"));
+  ASSERT_TRUE(v.ready) << v.reason;
+  ASSERT_GE(v.stages.size(), 3u);
+  ASSERT_TRUE(v.check_saved_px);
+  std::printf("window, virtual camera: %d pairs, h %.2f px (held %.2f px); check points against the truth %.2f px saved "
+              "(start %.2f, step-wise %.2f, held %.2f); %s\n",
+              ws().state().virtual_wizard->accepted, v.stepwise_rms_px, v.held_rms_px, *v.check_saved_px, *v.check_before_px,
+              *v.check_stepwise_px, *v.check_held_px, v.choice.c_str());
+  // Issue 14's 0.5 px is met without the simulated defocus (tests/assembly/gl/virtual_camera_wizard_test.cc);
+  // with it the blurred silhouettes sit 6-11 px out, and the calibration takes the overlay most of the way.
+  EXPECT_LT(*v.check_saved_px, 0.12 * *v.check_before_px);
+  click("virtual_save");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().virtual_wizard->saved.empty(); }, 30)) << ws().state().message;
+  const calib::CalibrationSet with_virtual = calib::load_calibration_set(out_ / "calibration.yml");
+  EXPECT_TRUE(with_virtual.camera("CCD-3").virtual_camera);
+  EXPECT_TRUE(with_virtual.camera("CCD-3").intrinsics);
+  // Closed and opened again: the saved virtual camera is where it starts.
   click("wizard_close");
-  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 10));
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().virtual_wizard; }, 10));
+  click("virtual_open");
+  ASSERT_TRUE(app_->run_until([&] { return ws().state().virtual_wizard.has_value(); }, 30)) << ws().state().message;
+  EXPECT_NE(ws().state().virtual_wizard->start.find("virtual camera"), std::string::npos)
+      << ws().state().virtual_wizard->start;
+  click("wizard_close");
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().virtual_wizard; }, 10));
 }
 
 }  // namespace

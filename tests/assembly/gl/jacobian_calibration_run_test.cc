@@ -133,6 +133,16 @@ TEST(JacobianCalibrationRun, EstimatesTheTrueJacobiansAndPassesTheVBCheck) {
   // notes); bounded at what was measured, rounded up.
   EXPECT_LT((rot_deg - Eigen::Vector3d(1, 0, 0)).cwiseAbs().maxCoeff(), 0.08);
   EXPECT_LT((trans_um - Eigen::Vector3d(150, 0, 0)).cwiseAbs().maxCoeff(), 2.0);
+
+  // The sign check: every axis of this bench moves the images the way its bench file says (the
+  // true axes are misaligned by 0.05 deg, which leaves the cosines near 1).
+  ASSERT_EQ(r.sign_checks.size(), 6u);
+  for (const AxisSignCheck& c : r.sign_checks) {
+    std::cout << "sign check " << c.axis << ": cosine " << c.cosine << " " << c.note << "\n";
+    EXPECT_TRUE(c.note.empty()) << c.axis << ": " << c.note;
+    EXPECT_TRUE(c.agrees) << c.axis;
+    EXPECT_GT(c.cosine, 0.9) << c.axis;
+  }
 }
 
 }  // namespace
