@@ -176,6 +176,21 @@ struct AravisCamera::Impl {
   }
 };
 
+namespace {
+
+// The address of a GigE Vision device, "" for others.
+std::string gige_address(ArvDevice* device) {
+  if (device == nullptr || !ARV_IS_GV_DEVICE(device)) return "";
+  GSocketAddress* a = arv_gv_device_get_device_address(ARV_GV_DEVICE(device));  // the device's
+  if (a == nullptr || !G_IS_INET_SOCKET_ADDRESS(a)) return "";
+  gchar* ip = g_inet_address_to_string(g_inet_socket_address_get_address(G_INET_SOCKET_ADDRESS(a)));
+  std::string out = ip != nullptr ? ip : "";
+  g_free(ip);
+  return out;
+}
+
+}  // namespace
+
 AravisCamera::AravisCamera(const AravisCameraOptions& options) : impl_(std::make_unique<Impl>()) {
   options.check();
   Impl& m = *impl_;
@@ -186,6 +201,20 @@ AravisCamera::AravisCamera(const AravisCameraOptions& options) : impl_(std::make
   m.camera = arv_camera_new(options.device_id.empty() ? nullptr : options.device_id.c_str(), &err);
   if (m.camera == nullptr && err == nullptr) throw Error(m.label + ": cannot open the camera (not found)");
   m.check(err, "cannot open the camera");
+  // A GigE Vision camera asked for by its id (or serial) is opened again by its address. By id,
+  // Aravis keeps the interface through which discovery first heard it and streams to that
+  // interface's address: a camera on 127.0.0.1 answers the broadcast of every interface, and its
+  // frames, sent from a loopback socket to the host's other address, never came ("no complete
+  // frame within 2 s", 3 runs of 3; by its address it streamed). By address, the route picks the
+  // interface.
+  if (const std::string address = gige_address(arv_camera_get_device(m.camera));
+      !address.empty() && address != options.device_id) {
+    g_clear_object(&m.camera);
+    m.camera = arv_camera_new(address.c_str(), &err);
+    if (m.camera == nullptr && err == nullptr) throw Error(m.label + ": cannot open the camera at " + address);
+    m.check(err, "cannot open the camera at " + address);
+    LOUPE_LOG(kDebug, m.label << ": opened by its address " << address);
+  }
   m.device = arv_camera_get_device(m.camera);
   m.control_lost_handler = g_signal_connect(m.device, "control-lost", G_CALLBACK(&Impl::on_control_lost), &m);
   try {

@@ -17,6 +17,7 @@
 
 #include "core/error.h"
 #include "hw/aravis_camera.h"
+#include "hw/fake_gv_camera.h"
 
 namespace loupe::hw {
 namespace {
@@ -176,53 +177,31 @@ TEST(AravisCameraList, FindsTheFakeCamera) {
   EXPECT_THAT(AravisCamera::list_devices(true), ::testing::Contains("Fake_1"));
 }
 
-// arv-fake-gv-camera-0.8 on the loopback interface, killed at the end unless the test did.
-class FakeGvCamera {
- public:
-  static std::string find_binary() {
-    const char* path = std::getenv("PATH");
-    std::string dirs = path != nullptr ? path : "/usr/bin:/bin";
-    size_t start = 0;
-    while (start <= dirs.size()) {
-      const size_t end = std::min(dirs.find(':', start), dirs.size());
-      const std::filesystem::path candidate = std::filesystem::path(dirs.substr(start, end - start)) / kBinary;
-      if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
-      start = end + 1;
-    }
-    return {};
-  }
-  explicit FakeGvCamera(const std::string& binary) {
-    // posix_spawn, not fork: this process already runs Aravis's threads. The child's log goes to
-    // /dev/null; it is not the test's output.
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-    std::string arg0 = binary, arg1 = "-i", arg2 = "127.0.0.1";
-    char* argv[] = {arg0.data(), arg1.data(), arg2.data(), nullptr};
-    if (::posix_spawn(&pid_, binary.c_str(), &actions, nullptr, argv, environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~FakeGvCamera() { kill(); }
-  void kill() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    ::waitpid(pid_, nullptr, 0);
-    pid_ = -1;
-  }
-  bool started() const { return pid_ > 0; }
-
-  static constexpr const char* kBinary = "arv-fake-gv-camera-0.8";
-
- private:
-  pid_t pid_ = -1;
-};
-
-TEST(AravisGigEFakeCamera, StreamsThenVanishesWithAnErrorNotAHang) {
-  const std::string binary = FakeGvCamera::find_binary();
-  if (binary.empty()) GTEST_SKIP() << FakeGvCamera::kBinary << " is not installed (Debian package aravis-tools)";
-  FakeGvCamera server(binary);
+TEST(AravisGigEFakeCamera, StreamsByItsIdAndItsAddressThenVanishesWithAnErrorNotAHang) {
+  const std::string binary = testing::FakeGvCamera::find_binary();
+  if (binary.empty()) GTEST_SKIP() << testing::FakeGvCamera::kBinary << " is not installed (Debian package aravis-tools)";
+  testing::FakeGvCamera server(binary, "BARS01");
   ASSERT_TRUE(server.started());
+  // Issue 16's defect first: opened by the id arv-tool lists, it streams as by its address (it
+  // opened, then gave no frame within 2 s). One fake at a time on 127.0.0.1, so both in one test.
+  {
+    AravisCameraOptions by_id;
+    by_id.device_id = "Aravis-Fake-BARS01";
+    by_id.timeout_s = 2.0;
+    std::unique_ptr<AravisCamera> camera;
+    const auto open_start = Clock::now();
+    while (!camera) {
+      try {
+        camera = std::make_unique<AravisCamera>(by_id);
+      } catch (const Error& e) {
+        if (seconds_since(open_start) > 8) FAIL() << "the fake GigE camera was never found by its id: " << e.what();
+        ::usleep(100'000);
+      }
+    }
+    EXPECT_THAT(camera->name(), HasSubstr("Aravis-Fake-BARS01"));
+    camera->set_roi({0, 0, 128, 128});
+    for (int i = 0; i < 2; ++i) EXPECT_EQ(camera->grab().image.size(), cv::Size(128, 128));
+  }
   AravisCameraOptions o;
   o.device_id = "127.0.0.1";
   o.timeout_s = 0.5;
