@@ -617,7 +617,7 @@ void Workstation::open_virtual_wizard(const std::string& camera) {
         // Step 1 lets go of the target (the bench's parts come back into view).
         wizard_.reset();
         virtual_wizard_ = std::move(w);
-        if (last_full_.count(camera)) virtual_wizard_->on_frame(last_full_[camera]);
+        // Its first frame is the next one grabbed: the last may still show step 1's chessboard.
         LOUPE_LOG(kInfo, "calibration wizard, virtual camera: " << camera << " (saves into " << set_file.string() << ")");
         std::lock_guard lock(mutex_);
         state_.wizard.reset();
