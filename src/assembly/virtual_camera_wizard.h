@@ -127,8 +127,6 @@ class VirtualCameraWizard {
   // Writes the last solve into the set; throws loupe::Error with the reason (nothing written).
   void save();
   VirtualWizardStatus status() const { return shown_; }
-  // The camera the last solve gives (at the stages' present positions); nullopt before one.
-  const std::optional<Camera>& calibrated_camera() const { return calibrated_; }
 
  private:
   struct Pair {
