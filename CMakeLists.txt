@@ -9,6 +9,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
+include(GNUInstallDirs)
+
 option(LOUPE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LOUPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
@@ -45,6 +47,7 @@ add_subdirectory(src/assembly)
 add_subdirectory(src/ui)
 add_subdirectory(tools/make_models)
 add_subdirectory(src/app)
+include(cmake/packaging.cmake)
 
 if(LOUPE_BUILD_TESTS)
   enable_testing()

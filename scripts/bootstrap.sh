@@ -19,6 +19,9 @@ packages=(
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libglfw3-dev
   # tests and benchmarks; a virtual display for the window tests
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+  # the Debian package (scripts/package.sh: CPack's dpkg-shlibdeps and its file type check); its test
+  # hides the source tree with a private mount (unshare, mount)
+  dpkg-dev file util-linux mount
   # OpenCV's sample images (the intrinsics calibration is checked against them)
   opencv-doc
 )

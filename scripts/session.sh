@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job from a fresh Debian 12 machine: install, build, then run `loupe session` on the
+# The scene renders from a fresh Debian 12 machine: install, build, then run `loupe session` on the
 # default scene (the paper-002 bench) into out/. Extra arguments go to `loupe session`.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -53,3 +53,9 @@ if(TARGET loupe_app_tests)
   target_compile_definitions(loupe_app_tests PRIVATE LOUPE_EXE="$<TARGET_FILE:loupe>"
     LOUPE_SOURCE_DIR_FALLBACK="${PROJECT_SOURCE_DIR}")
 endif()
+# The Debian package, installed into a scratch root and run with the source tree out of reach
+# (issue 18); needs the loupe binary and its generated man page and completion.
+add_test(NAME InstalledPackage.RunsFromAnyFolderWithTheSourceTreeOutOfReach
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_package_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(InstalledPackage.RunsFromAnyFolderWithTheSourceTreeOutOfReach PROPERTIES
+  LABELS install SKIP_RETURN_CODE 77 TIMEOUT 300)

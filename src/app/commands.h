@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace loupe::app {
 
@@ -28,8 +29,12 @@ void add_gui_command(CLI::App& app);
 // virtual`, ...), created on first use, so that each command's file adds itself to the group.
 CLI::App& command_group(CLI::App& app, const std::string& name, const std::string& description);
 
-// The repository's assets/ folder: $LOUPE_ASSET_DIR if set, else the one this binary was built
-// from. Used only for defaults; every path can be given on the command line.
+// loupe's data folder (benches/, scenes/, models/): $LOUPE_ASSET_DIR if set, else the first of
+// asset_dir_candidates() that holds it. Throws loupe::Error naming where it looked when none does.
+// Used only for defaults; every path can be given on the command line.
 std::filesystem::path default_asset_dir();
+// Where an installed or built binary looks, in order: <binary>/../share/loupe, the install
+// prefix's share/loupe, the source tree's assets/.
+std::vector<std::filesystem::path> asset_dir_candidates();
 
 }  // namespace loupe::app

@@ -240,8 +240,8 @@ void run(const RunArgs& a) {
 
 void add_run_command(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
-  CLI::App* cmd = app.add_subcommand("run", "The main job: calibrate and run the procedures on the simulated bench, "
-                                            "write the session, report.html and summary.json");
+  CLI::App* cmd = app.add_subcommand("run", "Calibrate and run the procedures on the simulated bench (or a bench file), "
+                                            "write the sessions, report.html and summary.json");
   cmd->add_option("--out", args->out, "Output folder")->required();
   cmd->add_option("--procedure", args->procedure, "Which procedure: align000 (paper 000), peg002 (paper 002) or all")
       ->check(CLI::IsMember({"align000", "peg002", "all"}))

@@ -1,6 +1,6 @@
-// `loupe session`: the main job. For now it renders every camera of the paper-002 scene headless
-// (colour, mask, depth, part ids, edges and an annotated AR view) into an output folder and prints
-// the paths; later it grows into the whole assembly session on the simulated bench.
+// `loupe session`: renders every camera of a scene (default: the paper-002 bench) headless (colour,
+// mask, depth, part ids, edges and an annotated AR view) into an output folder and prints the
+// paths: a look at what each camera of a scene sees. The procedures run under `loupe run`.
 #include <chrono>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -108,7 +108,8 @@ void run_session(const SessionArgs& a) {
 void add_session_command(CLI::App& app) {
   auto args = std::make_shared<SessionArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "session", "The main job: render every camera of a scene (default: the paper-002 bench) into --out");
+      "session", "Render every camera of a scene (default: the paper-002 bench) headless into --out: colour, "
+                 "mask, depth, part ids, edges and the AR view of each");
   cmd->add_option("--scene", args->scene, "Scene file (default: assets/scenes/paper002.json)");
   cmd->add_option("--out", args->out, "Output folder (default: out)");
   cmd->add_option("--egl-platform", args->egl_platform, "auto, device or surfaceless")

@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/build_info.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 
@@ -197,9 +198,11 @@ void HtmlReport::figure_row(const std::vector<HtmlFigure>& figures) {
 
 std::string HtmlReport::html() const {
   std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n";
-  out += "<meta name=\"generator\" content=\"loupe\"/>\n<title>" + html_escape(title_) + "</title>\n";
+  out += "<meta name=\"generator\" content=\"" + html_escape(loupe_version_line()) + "\"/>\n<title>" +
+         html_escape(title_) + "</title>\n";
   out += "<style>" + std::string(kStyle) + "</style>\n</head>\n<body>\n";
-  out += "<h1>" + html_escape(title_) + "</h1>\n" + body_ + "</body>\n</html>\n";
+  out += "<h1>" + html_escape(title_) + "</h1>\n" + body_;
+  out += "<footer><p>Made by " + html_escape(loupe_version_line()) + ".</p></footer>\n</body>\n</html>\n";
   return out;
 }
 

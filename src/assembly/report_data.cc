@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 
+#include "core/build_info.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 
@@ -75,7 +76,7 @@ nlohmann::json run_summary_json(const RunReport& report) {
     }
     procedures.push_back(j);
   }
-  return {{"title", report.title}, {"success", all}, {"procedures", procedures}};
+  return {{"title", report.title}, {"loupe", loupe_build_json()}, {"success", all}, {"procedures", procedures}};
 }
 
 HtmlTable steps_and_errors_table(const std::vector<ProcedureSummary>& rows, const std::string& caption) {

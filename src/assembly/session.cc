@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "assembly/procedure.h"
+#include "core/build_info.h"
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/json_reader.h"
@@ -91,6 +92,7 @@ Session::Session(const fs::path& folder, const SessionOptions& options)
 
   manifest_ = {{"format", "loupe-session"},
                {"version", 1},
+               {"loupe", loupe_build_json()},
                {"created_wall_time_s", wall_time_now_s()},
                {"log", kLogFile},
                {"frames", kFramesFolder},
@@ -105,7 +107,7 @@ Session::Session(const fs::path& folder, const SessionOptions& options)
     throw Error(log_path.string() + ": cannot create the session log: " + std::strerror(errno));
   }
   try {
-    log(record_kind::kSessionStart, {{"format", "loupe-session"}, {"version", 1}});
+    log(record_kind::kSessionStart, {{"format", "loupe-session"}, {"version", 1}, {"loupe", loupe_build_json()}});
   } catch (...) {
     ::close(fd_);
     fd_ = -1;

@@ -8,6 +8,7 @@
 
 #include "assembly/html_report.h"
 #include "assembly/svg_plot.h"
+#include "core/build_info.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 
@@ -108,6 +109,7 @@ std::vector<SummaryField> peg002_summary_fields() {
 nlohmann::json trial_summary_json(const std::vector<TrialRecord>& trials, const TrialSummaryOptions& options) {
   nlohmann::json j;
   if (!options.procedure.empty()) j["procedure"] = options.procedure;
+  j["loupe"] = loupe_build_json();
   j["n"] = trials.size();
   j["success_rate"] = success_rate(trials);
   j["percentile_definition"] = "linear interpolation between order statistics (Hyndman-Fan type 7)";

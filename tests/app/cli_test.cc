@@ -68,6 +68,36 @@ TEST_F(Cli, HelpListsTheSubcommands) {
   const CommandResult r = run("--help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* sub : {"session", "render", "view", "model-info"}) EXPECT_THAT(r.output, HasSubstr(sub));
+  // One main job, listed first; `session` says what it does, not that it is the main job.
+  const std::size_t main_job = r.output.find("The main job:");
+  ASSERT_NE(main_job, std::string::npos) << r.output;
+  EXPECT_LT(main_job, r.output.find("  session "));
+  EXPECT_THAT(r.output.substr(main_job, 40), HasSubstr("run"));
+  EXPECT_EQ(r.output.find("The main job: render"), std::string::npos);
+}
+
+TEST_F(Cli, VersionNamesTheCommitItWasBuiltFrom) {
+  const CommandResult r = run("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_THAT(r.output, ::testing::MatchesRegex("loupe [0-9]+\\.[0-9]+\\.[0-9]+ \\(git [0-9a-z-]+\\)\n"));
+}
+
+TEST_F(Cli, ADataFolderWithoutBenchesIsNamedBeforeAnythingRuns) {
+  const fs::path empty = dir_ / "no_data";
+  fs::create_directories(empty);
+  const CommandResult r = run("session --out " + (dir_ / "s").string(), "env LOUPE_ASSET_DIR='" + empty.string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.output, HasSubstr("LOUPE_ASSET_DIR=" + empty.string() + " holds no loupe data"));
+  fs::remove_all(empty);
+}
+
+TEST_F(Cli, CompletionCoversEveryCommandAndItsOptions) {
+  const CommandResult r = run("completion");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("complete -o default -F _loupe loupe"));
+  EXPECT_THAT(r.output, HasSubstr("\"loupe calib intrinsics\") words=\"--help -h --images"));
+  EXPECT_THAT(r.output, HasSubstr("\"loupe\") words=\"run gui calib"));
+  EXPECT_EQ(r.output.find("man-page"), std::string::npos) << "the hidden man-page command leaked";
 }
 
 TEST_F(Cli, RenderWritesEveryOutputWhereTheCameraSeesIt) {
