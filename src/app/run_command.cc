@@ -153,6 +153,7 @@ assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& b
   const std::filesystem::path session_dir = a.out / "peg002_session";
   assembly::Peg002TrialOptions options;
   options.um_per_px = a.um_per_px;
+  options.calibration_target_model = default_asset_dir() / "models" / "chessboard.glb";
   options.check();
   assembly::ProcedureSummary summary;
   summary.procedure = "peg002";
@@ -198,6 +199,12 @@ assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& b
   }
   if (outcome.registration_error_px) {
     std::cout << "  registration error vs truth: " << fixed(*outcome.registration_error_px, 2) << " px\n";
+  }
+  if (outcome.intrinsics_fx_error_pct && outcome.intrinsics_principal_point_error_px) {
+    std::cout << "  CCD-3 intrinsics (Zhang on imaged chessboard views; " << outcome.intrinsics_flags
+              << ") vs truth: fx " << (*outcome.intrinsics_fx_error_pct >= 0 ? "+" : "")
+              << fixed(*outcome.intrinsics_fx_error_pct, 2) << " %, principal point "
+              << fixed(*outcome.intrinsics_principal_point_error_px, 1) << " px\n";
   }
   return summary;
 }

@@ -141,6 +141,7 @@ void run_peg002_trials(const TrialsArgs& a) {
   const hw::BenchConfig base = hw::load_bench_config(bench_file);
   assembly::Peg002TrialOptions options;
   options.um_per_px = a.um_per_px;
+  options.calibration_target_model = default_asset_dir() / "models" / "chessboard.glb";
   options.procedure.save_frames = false;
   options.check();
   assembly::MonteCarloOptions mc;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "assembly/imaged_board_calibration.h"
 #include "core/error.h"
 #include "core/units.h"
 
@@ -17,8 +18,6 @@ void Peg002TrialOptions::check() const {
     throw Error("peg002 trial: feed_offset_mm must be finite and within 3 mm per axis");
   }
   if (!(feed_sigma_mm >= 0 && feed_sigma_mm <= 0.5)) throw Error("peg002 trial: feed_sigma_mm must be in [0, 0.5]");
-  if (board_views < 3) throw Error("peg002 trial: board_views must be >= 3");
-  if (!(board_corner_sigma_px >= 0)) throw Error("peg002 trial: board_corner_sigma_px must be >= 0");
   if (max_procedure_steps < 1) throw Error("peg002 trial: max_procedure_steps must be >= 1");
   procedure.check();
 }
@@ -33,46 +32,6 @@ hw::BenchConfig peg002_trial_bench(const hw::BenchConfig& base, std::uint64_t se
     cam.imaging["seed"] = (seed & ((std::uint64_t{1} << 48) - 1)) * 16 + (++k);
   }
   return c;
-}
-
-std::vector<calib::CalibrationView> peg002_board_views(const Camera& camera, double distance_mm, int views,
-                                                       double sigma_px, std::uint64_t seed) {
-  if (views < 3) throw Error("peg002 board views: at least 3 views are needed");
-  if (!camera.is_pinhole()) throw Error("peg002 board views: camera '" + camera.name + "' is not a pinhole camera");
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, sigma_px);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const Eigen::Isometry3d world_from_cam = camera.cam_from_world.inverse();
-  std::vector<calib::CalibrationView> out;
-  for (int v = 0; v < views; ++v) {
-    // Tilted up to 25 deg about the camera's x and y (Zhang needs views that are not parallel),
-    // the board's middle somewhere in the view, near the working distance.
-    const double ax = deg_to_rad(25.0 * (v % 2 == 0 ? 1 : -1) * (0.4 + 0.6 * std::abs(u(rng))));
-    const double ay = deg_to_rad(25.0 * ((v / 2) % 2 == 0 ? 1 : -1) * (0.4 + 0.6 * std::abs(u(rng))));
-    const Eigen::Matrix3d r = (Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()) *
-                               Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(deg_to_rad(10.0 * u(rng)), Eigen::Vector3d::UnitZ()))
-                                  .toRotationMatrix();
-    const Eigen::Vector3d middle(8.5 + 3.0 * u(rng), 5.0 + 2.0 * u(rng), 0.0);
-    const Eigen::Vector3d at(0.5 * u(rng), 0.5 * u(rng), distance_mm * (1.0 + 0.03 * u(rng)));
-    calib::CalibrationView view;
-    view.name = "board view " + std::to_string(v + 1);
-    for (int j = 0; j < 9; ++j) {
-      for (int i = 0; i < 16; ++i) {
-        const Eigen::Vector3d board(1.0 + i, 1.0 + j, 0.0);
-        const Eigen::Vector3d in_cam = r * (board - middle) + at;
-        const Eigen::Vector2d px = camera.project(world_from_cam * in_cam);
-        if (!px.allFinite() || px.x() < 10 || px.y() < 10 || px.x() > camera.width - 11 || px.y() > camera.height - 11) {
-          continue;
-        }
-        view.object_points.emplace_back(static_cast<float>(board.x()), static_cast<float>(board.y()), 0.0f);
-        view.image_points.emplace_back(static_cast<float>(px.x() + noise(rng)), static_cast<float>(px.y() + noise(rng)));
-      }
-    }
-    if (view.object_points.size() >= 12) out.push_back(std::move(view));
-  }
-  if (static_cast<int>(out.size()) < 3) throw Error("peg002 board views: fewer than 3 views show enough corners");
-  return out;
 }
 
 nlohmann::json Peg002Outcome::to_json() const {
@@ -96,6 +55,9 @@ nlohmann::json Peg002Outcome::to_json() const {
   j["e_av_px"] = opt(e_av_px);
   j["calibration_residual_px"] = opt(calibration_residual_px);
   j["intrinsics_rms_px"] = opt(intrinsics_rms_px);
+  j["intrinsics_fx_error_pct"] = opt(intrinsics_fx_error_pct);
+  j["intrinsics_principal_point_error_px"] = opt(intrinsics_principal_point_error_px);
+  j["intrinsics_flags"] = intrinsics_flags;
   j["steps"] = {{"align_x", counts.align_x}, {"align_z", counts.align_z}, {"registrations", counts.registrations},
                 {"calibration_pairs", counts.calibration_pairs}, {"procedure", procedure_steps}};
   j["bench_time_s"] = bench_time_s;
@@ -112,6 +74,10 @@ TrialRecord to_trial_record(const Peg002Outcome& o, int index) {
   if (o.at_insertion) r.scalars["lateral_error_um"] = 1000 * o.at_insertion->lateral_mm();
   if (o.predicted_lateral_um) r.scalars["predicted_lateral_um"] = *o.predicted_lateral_um;
   if (o.e_av_px) r.scalars["e_av_px"] = *o.e_av_px;
+  if (o.intrinsics_fx_error_pct) r.scalars["intrinsics_fx_error_pct"] = *o.intrinsics_fx_error_pct;
+  if (o.intrinsics_principal_point_error_px) {
+    r.scalars["intrinsics_principal_point_error_px"] = *o.intrinsics_principal_point_error_px;
+  }
   r.scalars["align_x_steps"] = o.counts.align_x;
   r.scalars["align_z_steps"] = o.counts.align_z;
   r.scalars["procedure_steps"] = o.procedure_steps;
@@ -141,15 +107,20 @@ Peg002Trial::Peg002Trial(const hw::BenchConfig& base, std::uint64_t seed, const 
   bench_->settle(30.0);
 }
 
-Peg002Calibration Peg002Trial::calibration() const {
-  const Camera truth = bench_->world().true_camera(options_.procedure.ccd3);
-  // The working distance: the true camera's depth of the true hole centre.
-  const Scene scene = bench_->world().true_scene();
-  const SceneModel& rod = scene.model(options_.procedure.rod);
-  const double distance = (truth.cam_from_world * (rod.world_from_model * rod.model->datum("hole_centre").point)).z();
+const Peg002Calibration& Peg002Trial::calibration() {
+  if (calibration_) return *calibration_;
+  if (options_.calibration_target_model.empty()) {
+    throw Error("peg002 trial: no calibration target model (the chessboard .glb shown to CCD-3 for its intrinsics)");
+  }
+  const std::string& ccd3 = options_.procedure.ccd3;
+  const BoardCalibrationSetup setup = board_calibration_setup(
+      config_, bench_->world().nominal_scene().camera(ccd3), options_.calibration_target_model);
+  const ImagedBoardCalibration imaged = calibrate_from_imaged_boards(*bench_, ccd3, setup);
   Peg002Calibration c;
-  c.board_views = peg002_board_views(truth, distance, options_.board_views, options_.board_corner_sigma_px, seed_ * 7 + 3);
-  return c;
+  c.board_views = imaged.views;
+  c.intrinsics_options = imaged.solve.run.options;
+  calibration_ = std::move(c);
+  return *calibration_;
 }
 
 Peg002Outcome Peg002Trial::run() {
@@ -159,6 +130,7 @@ Peg002Outcome Peg002Trial::run() {
   o.initial = initial_;
   try {
     procedure_ = std::make_unique<Peg002Procedure>(*bench_, config_, calibration(), session_, options_.procedure);
+    o.intrinsics_flags = calibration_->intrinsics_options.describe_flags();
     while (!is_finished(procedure_->state()) && procedure_->steps() < options_.max_procedure_steps) procedure_->step();
     if (!is_finished(procedure_->state())) {
       procedure_->abort("did not finish within " + std::to_string(options_.max_procedure_steps) + " steps");
@@ -174,7 +146,13 @@ Peg002Outcome Peg002Trial::run() {
     if (procedure_->predicted_lateral_mm()) o.predicted_lateral_um = 1000 * *procedure_->predicted_lateral_mm();
     if (procedure_->counts().registrations > 0) o.e_av_px = procedure_->last_e_av_px();
     if (procedure_->virtual_calibration()) o.calibration_residual_px = procedure_->virtual_calibration()->residual_px;
-    if (procedure_->intrinsics_calibration()) o.intrinsics_rms_px = procedure_->intrinsics_calibration()->rms_px;
+    if (const auto& zhang = procedure_->intrinsics_calibration()) {
+      o.intrinsics_rms_px = zhang->rms_px;
+      const PinholeIntrinsics k = zhang->intrinsics();
+      const PinholeIntrinsics t = bench_->world().true_camera(options_.procedure.ccd3).pinhole();
+      o.intrinsics_fx_error_pct = 100.0 * (k.fx / t.fx - 1.0);
+      o.intrinsics_principal_point_error_px = std::hypot(k.cx - t.cx, k.cy - t.cy);
+    }
   } catch (const std::exception& e) {
     o.success = false;
     o.reason = std::string("exception: ") + e.what();

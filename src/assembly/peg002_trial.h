@@ -8,6 +8,7 @@
 // 10 x 17 mm chessboard (paper 002 §VI.A(1)) in a dozen poses and hands the procedure the inner
 // corners as a board detector reports them (the true camera's projection plus Gaussian noise);
 // the procedure runs Zhang's method on them. The outcome is measured against the world's truth.
+#include <filesystem>
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -28,9 +29,10 @@ struct Peg002TrialOptions {
   // plus N(0, sigma) per axis.
   Eigen::Vector3d feed_offset_mm{0.0, -1.0, 0.0};
   double feed_sigma_mm = 0.1;
-  // The chessboard views for Zhang's method.
-  int board_views = 12;
-  double board_corner_sigma_px = 0.1;
+  // The chessboard the operator shows CCD-3 for Zhang's method (assets/models/chessboard.glb):
+  // held at the wizard's suggested poses, rendered and detected (assembly/imaged_board_calibration.h).
+  // Required by calibration() (and so by run()).
+  std::filesystem::path calibration_target_model;
   Peg002Options procedure;
   int max_procedure_steps = 60;  // step() calls before the trial is called stuck
   // The zoom that gives um_per_px (CCD-3 images 4 um/px at its 60 mm working distance at zoom 1).
@@ -40,13 +42,6 @@ struct Peg002TrialOptions {
 
 // The bench of trial `seed`: `base` with its seed and each camera's noise seed replaced.
 hw::BenchConfig peg002_trial_bench(const hw::BenchConfig& base, std::uint64_t seed);
-
-// Chessboard inner corners (paper 002's 10 x 17 board, 1 mm squares: a 16 x 9 grid) as a
-// detector would report them from `camera` in `views` poses around its working distance
-// `distance_mm`, with Gaussian noise; only corners inside the image. Throws loupe::Error for
-// views < 3 or a non-pinhole camera.
-std::vector<calib::CalibrationView> peg002_board_views(const Camera& camera, double distance_mm, int views,
-                                                       double sigma_px, std::uint64_t seed);
 
 struct Peg002Outcome {
   std::uint64_t seed = 0;
@@ -59,6 +54,10 @@ struct Peg002Outcome {
   std::optional<Peg002TruthError> after;      // true, at the end
   std::optional<double> registration_error_px, predicted_lateral_um, e_av_px, calibration_residual_px,
       intrinsics_rms_px;
+  // CCD-3's Zhang intrinsics against the true camera: fx (%), the principal point (px), and the
+  // solve's options after the wizard's advice ("fix_principal_point ...").
+  std::optional<double> intrinsics_fx_error_pct, intrinsics_principal_point_error_px;
+  std::string intrinsics_flags;
   Peg002Counts counts;
   int procedure_steps = 0;
   double bench_time_s = 0.0;
@@ -81,8 +80,11 @@ class Peg002Trial {
   // Runs the procedure to its end. Never throws for a failure of the trial itself: that is the
   // outcome's reason.
   Peg002Outcome run();
-  // The board views the trial hands the procedure.
-  Peg002Calibration calibration() const;
+  // What the trial hands the procedure: the board views the operator's wizard kept (the target
+  // held at each suggested pose in front of CCD-3, imaged and detected) and the solve options its
+  // advice ended at. Made on the first call (about a dozen CCD-3 frames), then kept. Throws
+  // loupe::Error when the views cannot give a calibration the wizard would save.
+  const Peg002Calibration& calibration();
 
   hw::SimulatedBench& bench() { return *bench_; }
   const hw::BenchConfig& config() const { return config_; }
@@ -96,6 +98,7 @@ class Peg002Trial {
   std::unique_ptr<hw::SimulatedBench> bench_;
   std::unique_ptr<Peg002Procedure> procedure_;
   std::optional<Peg002TruthError> initial_;
+  std::optional<Peg002Calibration> calibration_;
 };
 
 }  // namespace loupe::assembly

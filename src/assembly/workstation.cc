@@ -811,7 +811,11 @@ void Workstation::open_bench() {
   try {
     context_ = EglContext::create();
     overlay_renderer_ = std::make_unique<Renderer>(*context_);
-    bench_ = open_workstation_bench(options_.bench, *context_);
+    WorkstationBenchOptions bench_options = options_.bench;
+    if (bench_options.calibration_target_model.empty()) {
+      bench_options.calibration_target_model = options_.calibration_target_model;
+    }
+    bench_ = open_workstation_bench(bench_options, *context_);
     hw::Bench& b = bench_->bench();
     motion_ = &b.motion();
     std::lock_guard lock(mutex_);

@@ -55,6 +55,7 @@ class Peg002SimulatedBench : public WorkstationBench {
   Peg002SimulatedBench(const hw::BenchConfig& base, const WorkstationBenchOptions& o, GlContext& context) {
     Peg002TrialOptions to;
     to.um_per_px = o.um_per_px;
+    to.calibration_target_model = o.calibration_target_model;
     trial_ = std::make_unique<Peg002Trial>(base, o.seed, to, &context, nullptr);
     options_ = to;
     if (!o.calibration_file.empty()) load_calibration(o.calibration_file);
@@ -65,6 +66,20 @@ class Peg002SimulatedBench : public WorkstationBench {
   std::vector<std::string> procedures() const override { return {"peg002"}; }
   std::unique_ptr<Procedure> make_procedure(const std::string& name, Session* session) override {
     if (name != "peg002") throw Error("the peg002 bench has no procedure '" + name + "' (it has: peg002)");
+    // CCD-3's intrinsics from the calibration set (the wizard's step 1) when it has them; else the
+    // trial's operator shows CCD-3 the chessboard first.
+    const std::string& ccd3 = options_.procedure.ccd3;
+    const calib::CameraIntrinsicsEntry* saved = nullptr;
+    if (calibration_) {
+      for (const calib::CameraCalibration& c : calibration_->cameras) {
+        if (c.name == ccd3 && c.intrinsics) saved = &*c.intrinsics;
+      }
+    }
+    if (saved != nullptr) {
+      Peg002Calibration c;
+      c.intrinsics = saved->intrinsics;
+      return std::make_unique<Peg002Procedure>(trial_->bench(), trial_->config(), c, session, options_.procedure);
+    }
     return std::make_unique<Peg002Procedure>(trial_->bench(), trial_->config(), trial_->calibration(), session,
                                              options_.procedure);
   }

@@ -30,6 +30,9 @@ struct WorkstationBenchOptions {
   std::uint64_t seed = 1;                  // the simulated bench as made
   double um_per_px = 3.0;                  // paper 002's CCD-3 (its zoom)
   std::string procedure;  // "align000" | "peg002" | "": by the bench's cameras
+  // The chessboard model (assets/models/chessboard.glb) paper 002's simulated bench shows CCD-3
+  // when the calibration set has no intrinsics for it.
+  std::filesystem::path calibration_target_model;
   void check() const;     // throws loupe::Error naming the bad option
 };
 

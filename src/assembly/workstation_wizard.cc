@@ -31,22 +31,10 @@ std::string max_rms(double max_px, double rms_px) {
 
 }  // namespace
 
-struct WorkstationWizard::Setup {
-  Camera nominal;
-  FocusRange focus;
-  CalibrationTarget target;
-  IntrinsicsWizardOptions options;
-};
-
 WorkstationWizard::Setup WorkstationWizard::setup_for(WorkstationBench& bench, const std::string& camera,
                                                       const std::filesystem::path& target_model,
                                                       const std::optional<calib::BoardSpec>& board) {
-  Setup s;
-  s.nominal = nominal_camera(bench, camera);
-  // CoC up to 8 px at the board's far corners: sigma 2 px, still sharp enough for the capture
-  // rule (2.5 px), and twice the tilt of a 2 px limit.
-  s.focus = camera_focus_range(bench.config(), s.nominal, 8.0);
-  if (target_model.empty()) throw Error("calibration wizard: no chessboard model given (assets/models/chessboard.glb)");
+  Setup s = board_calibration_setup(bench.config(), nominal_camera(bench, camera), target_model);
   if (board) {
     // The operator's board: its inner corners and square as typed. The simulated holder holds the
     // bench's chessboard at that square, so a wrong corner count is refused as on a real bench.
@@ -57,12 +45,9 @@ WorkstationWizard::Setup WorkstationWizard::setup_for(WorkstationBench& bench, c
     }
     s.target = chessboard_target(target_model, board->square_mm);
     s.options.board = *board;
-  } else {
-    s.target = chessboard_target(target_model, chessboard_square_for(s.nominal, s.focus.focus_mm));
-    s.options.board = s.target.spec;
+    s.options.detection =
+        wizard_detection_options(s.target.spec.square_mm * s.nominal.pinhole().fx / s.focus.focus_mm);
   }
-  s.options.detection =
-      wizard_detection_options(s.target.spec.square_mm * s.nominal.pinhole().fx / s.focus.focus_mm);
   return s;
 }
 

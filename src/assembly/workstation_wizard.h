@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "assembly/calibration_target.h"
+#include "assembly/imaged_board_calibration.h"
 #include "assembly/intrinsics_wizard.h"
 #include "assembly/workstation_bench.h"
 
@@ -90,7 +91,7 @@ class WorkstationWizard {
   std::filesystem::path views_file() const;
 
  private:
-  struct Setup;
+  using Setup = BoardCalibrationSetup;
   static Setup setup_for(WorkstationBench& bench, const std::string& camera, const std::filesystem::path& target_model,
                          const std::optional<calib::BoardSpec>& board);
   WorkstationWizard(WorkstationBench& bench, const std::string& camera, Setup setup,

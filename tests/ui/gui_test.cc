@@ -61,6 +61,7 @@ class Gui : public ::testing::Test {
     GuiOptions o;
     o.workstation.bench.bench_file = source_dir() / "assets/benches" / bench_file();
     o.workstation.out_dir = out_;
+    o.workstation.calibration_target_model = source_dir() / "assets/models/chessboard.glb";
     o.width = 1500;
     o.height = 950;
     adjust(o);

@@ -25,6 +25,12 @@ std::filesystem::path source_dir() {
   return s ? std::filesystem::path(s) : std::filesystem::path();
 }
 
+Peg002TrialOptions trial_options() {
+  Peg002TrialOptions o;
+  o.calibration_target_model = source_dir() / "assets/models/chessboard.glb";
+  return o;
+}
+
 class Peg002OnTheBench : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -69,7 +75,7 @@ class Peg002OnTheBench : public ::testing::Test {
 };
 
 TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
-  Peg002TrialOptions options;
+  Peg002TrialOptions options = trial_options();
   options.um_per_px = 3.0;
   Peg002Outcome o;
   {
@@ -92,6 +98,12 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
     ASSERT_TRUE(o.predicted_lateral_um);
     EXPECT_LE(*o.predicted_lateral_um, 10.0);
     EXPECT_GE(o.counts.calibration_pairs, 4);
+    // CCD-3's intrinsics came from chessboard views imaged on the bench (the holder took the board
+    // away afterwards), solved as the wizard's advice says, against the true camera.
+    EXPECT_FALSE(trial.bench().world().world_from_target().has_value());
+    ASSERT_TRUE(o.intrinsics_fx_error_pct && o.intrinsics_principal_point_error_px);
+    EXPECT_LT(std::abs(*o.intrinsics_fx_error_pct), 1.0);
+    EXPECT_LT(*o.intrinsics_principal_point_error_px, 40.0);  // what shallow-DoF views pin down least
   }
   const SessionLog log = read_session(folder_);
   const std::string stages = text_of(log, record_kind::kStage);
@@ -107,7 +119,7 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
 }
 
 TEST_F(Peg002OnTheBench, PausesAndStepsAndAStalledAxisStopsItWithTheReason) {
-  Peg002TrialOptions options;
+  Peg002TrialOptions options = trial_options();
   {
     Session session(folder_);
     Peg002Trial trial(*base_, kSeed, options, context_.get());
@@ -138,7 +150,7 @@ TEST_F(Peg002OnTheBench, PausesAndStepsAndAStalledAxisStopsItWithTheReason) {
 }
 
 TEST_F(Peg002OnTheBench, ALostFrameOfTheEyeInHandCameraStopsIt) {
-  Peg002TrialOptions options;
+  Peg002TrialOptions options = trial_options();
   {
     Session session(folder_);
     Peg002Trial trial(*base_, kSeed, options, context_.get());
@@ -196,8 +208,11 @@ TEST_F(Peg002OnTheBench, RefusesBadOptionsAndBenches) {
   EXPECT_THROW(t.check(), Error);
   t.um_per_px = 5.0;
   EXPECT_NO_THROW(t.check());
-  t.board_views = 2;
-  EXPECT_THROW(t.check(), Error);
+  // Without the chessboard the trial's operator has nothing to show CCD-3: its run says so.
+  Peg002Trial no_board(*base_, kSeed, t, context_.get());
+  const Peg002Outcome without = no_board.run();
+  EXPECT_FALSE(without.success);
+  EXPECT_NE(without.reason.find("no calibration target model"), std::string::npos) << without.reason;
 }
 
 }  // namespace

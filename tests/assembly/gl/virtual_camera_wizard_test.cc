@@ -38,6 +38,7 @@ class VirtualCameraStep : public ::testing::Test {
     std::filesystem::create_directories(out_);
     WorkstationOptions o;
     o.bench.bench_file = bench_file();
+    o.calibration_target_model = source_dir() / "assets/models/chessboard.glb";
     o.out_dir = out_;
     o.default_view = {320, 268};
     ws_ = std::make_unique<Workstation>(o);

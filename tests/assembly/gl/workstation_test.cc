@@ -105,6 +105,7 @@ class WorkstationOnPeg002Bench : public ::testing::Test {
     out_ = testing::fresh_dir(::testing::UnitTest::GetInstance()->current_test_info()->name());
     WorkstationOptions o;
     o.bench.bench_file = source_dir() / "assets/benches/paper002.json";
+    o.calibration_target_model = source_dir() / "assets/models/chessboard.glb";
     o.out_dir = out_;
     o.default_view = {320, 268};
     ws_ = std::make_unique<Workstation>(o);
