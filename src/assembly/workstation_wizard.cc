@@ -124,16 +124,28 @@ void WorkstationWizard::on_frame(const hw::Frame& frame) {
   if (f.captured) {
     LOUPE_LOG(kInfo, "calibration wizard: " << wizard_.camera() << ": " << f.decision.message);
     keep_views();
-    if (auto_ && holder_) {
-      if (suggestion_ + 1 < static_cast<int>(suggestions_.size())) {
-        place(suggestion_ + 1);
-      } else {
-        auto_ = false;
-        holder_->remove();
-        shown_.decision += " - every suggested pose captured";
-      }
-    }
+    if (auto_ && holder_) advance_auto("");
+  } else if (auto_ && holder_ && f.decision.refusal != calib::CaptureRefusal::kMoving &&
+             ++lasting_refusals_ >= kAutoSkipAfterRefusals) {
+    // A pose this camera cannot use (too like a kept one, past the border, ...) stops nothing:
+    // Auto says why and goes on, as an operator would.
+    const std::string note = "pose " + std::to_string(suggestion_ + 1) + " skipped (" + f.decision.message + ")";
+    LOUPE_LOG(kInfo, "calibration wizard: " << wizard_.camera() << ": " << note);
+    advance_auto(note);
   }
+}
+
+void WorkstationWizard::advance_auto(const std::string& note) {
+  if (!note.empty()) skipped_.push_back(note);
+  if (suggestion_ + 1 < static_cast<int>(suggestions_.size())) {
+    place(suggestion_ + 1);
+    if (!note.empty()) shown_.decision = note;
+    return;
+  }
+  auto_ = false;
+  holder_->remove();
+  shown_.decision += skipped_.empty() ? " - every suggested pose captured"
+                                      : " - every suggested pose shown, " + std::to_string(skipped_.size()) + " skipped";
 }
 
 void WorkstationWizard::poll() {
@@ -214,12 +226,16 @@ void WorkstationWizard::place(int suggestion) {
   }
   holder_->place(wizard_.camera(), suggestions_[static_cast<std::size_t>(suggestion)]);
   suggestion_ = suggestion;
+  lasting_refusals_ = 0;
 }
 
 void WorkstationWizard::set_auto(bool on) {
   if (on && !holder_) throw Error("calibration wizard: Auto needs the simulated bench's target holder");
   auto_ = on;
-  if (on) place(suggestion_ + 1 < static_cast<int>(suggestions_.size()) ? suggestion_ + 1 : 0);
+  if (on) {
+    skipped_.clear();
+    place(suggestion_ + 1 < static_cast<int>(suggestions_.size()) ? suggestion_ + 1 : 0);
+  }
 }
 
 void WorkstationWizard::drop(std::size_t index) {

@@ -106,6 +106,12 @@ class WorkstationWizard {
   int suggestion_ = -1;
   bool auto_ = false;
   bool force_next_ = false;
+  // Auto: frames refused at the current pose for a reason waiting will not change (not "moving").
+  int lasting_refusals_ = 0;
+  static constexpr int kAutoSkipAfterRefusals = 4;
+  std::vector<std::string> skipped_;
+  // Moves Auto to the next suggested pose, or ends it after the last; `note` goes to the decision.
+  void advance_auto(const std::string& note);
   WizardStatus shown_;
   std::future<IntrinsicsSolve> pending_;
   std::optional<IntrinsicsSolve> solved_;

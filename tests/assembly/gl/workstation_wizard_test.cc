@@ -26,8 +26,13 @@ std::filesystem::path source_dir() {
 
 using loupe::testing::eventually;
 
-TEST(WorkstationWizard, Ccd1IntrinsicsFromTheHeldBoardAgainstTheTruth) {
-  const auto out = testing::fresh_dir("workstation_wizard_ccd1");
+// Step 1 on paper 002's eye-to-hand cameras through the workstation model: CCD-1 from above and
+// CCD-2 from the side, both at 100 mm.
+class WorkstationWizardEyeToHand : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(WorkstationWizardEyeToHand, IntrinsicsFromTheHeldBoardAgainstTheTruth) {
+  const std::string camera = GetParam();
+  const auto out = testing::fresh_dir("workstation_wizard_" + camera);
   std::filesystem::create_directories(out);
   WorkstationOptions o;
   o.bench.bench_file = source_dir() / "assets/benches/paper002.json";
@@ -36,9 +41,9 @@ TEST(WorkstationWizard, Ccd1IntrinsicsFromTheHeldBoardAgainstTheTruth) {
   o.calibration_target_model = source_dir() / "assets/models/chessboard.glb";
   Workstation ws(o);
   ASSERT_TRUE(eventually([&] { return ws.state().ready || !ws.state().error.empty(); }, 60)) << "bench not open";
-  ws.open_wizard("CCD-1");
+  ws.open_wizard(camera);
   ASSERT_TRUE(eventually([&] { return ws.state().wizard.has_value(); }, 60)) << ws.state().message;
-  std::printf("CCD-1: %s\n", ws.state().wizard->board.c_str());
+  std::printf("%s: %s\n", camera.c_str(), ws.state().wizard->board.c_str());
   ws.wizard_auto(true);
   ASSERT_TRUE(eventually([&] {
     const auto w = ws.state().wizard;
@@ -60,11 +65,11 @@ TEST(WorkstationWizard, Ccd1IntrinsicsFromTheHeldBoardAgainstTheTruth) {
   ASSERT_TRUE(r.ready) << r.reason;
   Camera truth;
   ws.run_on_worker([&](WorkstationBench& b) {
-    truth = dynamic_cast<const hw::SimulatedBench&>(b.bench()).world().true_camera("CCD-1");
+    truth = dynamic_cast<const hw::SimulatedBench&>(b.bench()).world().true_camera(camera);
   });
-  std::printf("CCD-1: %zu views, fx %.1f (truth %.1f, %+.2f %%), fy %.1f (%.1f, %+.2f %%), cx %.1f +- %.1f (%.1f), "
+  std::printf("%s: %zu views, fx %.1f (truth %.1f, %+.2f %%), fy %.1f (%.1f, %+.2f %%), cx %.1f +- %.1f (%.1f), "
               "cy %.1f +- %.1f (%.1f), RMS %.3f px, %s\n",
-              ws.state().wizard->views.size(), r.fx, truth.pinhole().fx, 100 * (r.fx / truth.pinhole().fx - 1), r.fy,
+              camera.c_str(), ws.state().wizard->views.size(), r.fx, truth.pinhole().fx, 100 * (r.fx / truth.pinhole().fx - 1), r.fy,
               truth.pinhole().fy, 100 * (r.fy / truth.pinhole().fy - 1), r.cx, r.sd_cx, truth.pinhole().cx, r.cy, r.sd_cy,
               truth.pinhole().cy, r.rms_px, r.options.c_str());
   // Measured (seed 1): fx, fy -0.03 %, cx 0.8 px and cy 2.6 px off. At 100 mm the depth of field
@@ -75,10 +80,15 @@ TEST(WorkstationWizard, Ccd1IntrinsicsFromTheHeldBoardAgainstTheTruth) {
   EXPECT_LT(std::abs(r.cy - truth.pinhole().cy), 1.96 * r.sd_cy + 0.5);
   ws.wizard_save();
   ASSERT_TRUE(eventually([&] { return !ws.state().wizard->saved.empty(); }, 30)) << ws.state().message;
-  EXPECT_TRUE(calib::load_calibration_set(out / "calibration.yml").camera("CCD-1").intrinsics);
-  EXPECT_TRUE(ws.feed("CCD-1").calibrated);
+  EXPECT_TRUE(calib::load_calibration_set(out / "calibration.yml").camera(camera).intrinsics);
+  EXPECT_TRUE(ws.feed(camera).calibrated);
   std::filesystem::remove_all(out);
 }
+
+INSTANTIATE_TEST_SUITE_P(Paper002, WorkstationWizardEyeToHand, ::testing::Values("CCD-1", "CCD-2"),
+                         [](const ::testing::TestParamInfo<std::string>& i) {
+                           return i.param == "CCD-1" ? std::string("Ccd1") : std::string("Ccd2");
+                         });
 
 }  // namespace
 }  // namespace loupe::assembly
