@@ -87,13 +87,21 @@ class Gui : public ::testing::Test {
 // Accepts every move the procedure proposes until it finishes; returns how many were accepted.
 int accept_until_finished(GuiApp& app, double timeout_s, const std::filesystem::path& first_shot = {}) {
   int accepted = 0;
+  std::string last_clicked;  // the pending move accepted last: a state read before the worker took it
+                             // still shows it, and a second click would find no button
   app.run_until([&] {
     const auto s = app.workstation().state();
     if (!s.procedure) return false;
     if (s.procedure->pending && app.driver().idle()) {
-      if (accepted == 0 && !first_shot.empty()) app.screenshot(first_shot);
-      app.driver().click("move_accept");
-      ++accepted;
+      const auto& p = *s.procedure->pending;
+      std::string key = p.stage + "|" + std::to_string(p.step) + "|" + p.why;
+      for (const auto& [axis, target] : p.targets) key += "|" + axis + "=" + std::to_string(target);
+      if (key != last_clicked) {
+        if (accepted == 0 && !first_shot.empty()) app.screenshot(first_shot);
+        app.driver().click("move_accept");
+        last_clicked = key;
+        ++accepted;
+      }
     }
     return assembly::is_finished(s.procedure->state);
   }, timeout_s);
