@@ -20,8 +20,8 @@ packages=(
   # tests and benchmarks; a virtual display for the window tests
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
   # the Debian package (scripts/package.sh: CPack's dpkg-shlibdeps and its file type check); its test
-  # hides the source tree with a private mount (unshare, mount)
-  dpkg-dev file util-linux mount
+  # hides the source tree with a private mount (unshare, mount) and reads its JSON with python3
+  dpkg-dev file util-linux mount python3
   # OpenCV's sample images (the intrinsics calibration is checked against them)
   opencv-doc
 )

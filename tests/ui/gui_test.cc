@@ -318,8 +318,10 @@ TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
   ASSERT_TRUE(app_->run_until([&] {
     return ws().state().wizard->decision.find("inner corners") != std::string::npos;
   }, 60)) << ws().state().wizard->decision;
+  // The close waits on the worker for the frame it is searching: a wrong board's search of a
+  // 5 MP frame takes seconds, and over 10 s on 2 cores shared with another window test.
   click("wizard_close");
-  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 10));
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 30));
 
   click("wizard_open");
   ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard.has_value(); }, 30)) << ws().state().message;
@@ -341,7 +343,7 @@ TEST_F(GuiWizard, Ccd3IntrinsicsFromTheWindowAgainstTheTruth) {
       << ws().state().message;
   // Closed and opened again, the unfinished calibration resumes with its views.
   click("wizard_close");
-  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 10));
+  ASSERT_TRUE(app_->run_until([&] { return !ws().state().wizard; }, 30));
   click("wizard_open");
   ASSERT_TRUE(app_->run_until([&] { return ws().state().wizard.has_value(); }, 30)) << ws().state().message;
   EXPECT_EQ(ws().state().wizard->views.size(), kept);
