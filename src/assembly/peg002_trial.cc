@@ -5,7 +5,6 @@
 
 #include "assembly/imaged_board_calibration.h"
 #include "core/error.h"
-#include "core/units.h"
 
 namespace loupe::assembly {
 

@@ -18,14 +18,12 @@
 #include "core/error.h"
 #include "hw/simulated_bench.h"
 #include "hw/simulated_world.h"
+#include "assembly/test_folders.h"
 
 namespace loupe::assembly {
 namespace {
 
-std::filesystem::path source_dir() {
-  const char* s = std::getenv("LOUPE_SOURCE_DIR");
-  return s ? std::filesystem::path(s) : std::filesystem::path();
-}
+using testing::source_dir;
 
 class FakeCamera : public hw::CameraDevice {
  public:

@@ -22,10 +22,7 @@ namespace loupe::assembly {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path source_dir() {
-  const char* dir = std::getenv("LOUPE_SOURCE_DIR");
-  return dir ? fs::path(dir) : fs::path();
-}
+using testing::source_dir;
 
 using testing::fresh_dir;
 using testing::read_all;

@@ -1,6 +1,6 @@
 #pragma once
 // Scratch folders for the assembly tests: one root per test process (ctest runs each test in its
-// own), removed at exit unless LOUPE_KEEP_TEST_OUTPUT is set.
+// own), removed at exit unless LOUPE_KEEP_TEST_OUTPUT is set; and the repository they read.
 #include <unistd.h>
 
 #include <cstdlib>
@@ -28,6 +28,12 @@ inline std::filesystem::path fresh_dir(const std::string& name) {
   const std::filesystem::path dir = test_root() / name;
   std::filesystem::remove_all(dir);
   return dir;
+}
+
+// The repository (its assets/), from ctest's LOUPE_SOURCE_DIR; empty when that is not set.
+inline std::filesystem::path source_dir() {
+  const char* s = std::getenv("LOUPE_SOURCE_DIR");
+  return s ? std::filesystem::path(s) : std::filesystem::path();
 }
 
 inline std::string read_all(const std::filesystem::path& file) {

@@ -15,16 +15,14 @@
 #include "assembly/session_replay.h"
 #include "hw/simulated_bench.h"
 #include "render/egl_context.h"
+#include "assembly/test_folders.h"
 
 namespace loupe::assembly {
 namespace {
 
 constexpr std::uint64_t kSeed = 3;
 
-std::filesystem::path source_dir() {
-  const char* s = std::getenv("LOUPE_SOURCE_DIR");
-  return s ? std::filesystem::path(s) : std::filesystem::path();
-}
+using testing::source_dir;
 
 class Align000OnTheBench : public ::testing::Test {
  protected:

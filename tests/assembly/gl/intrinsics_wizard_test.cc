@@ -21,10 +21,7 @@
 namespace loupe::assembly {
 namespace {
 
-std::filesystem::path source_dir() {
-  const char* s = std::getenv("LOUPE_SOURCE_DIR");
-  return s ? std::filesystem::path(s) : std::filesystem::path();
-}
+using testing::source_dir;
 
 struct Ccd3Bench {
   std::unique_ptr<EglContext> context = EglContext::create();

@@ -14,16 +14,14 @@
 #include "assembly/session_replay.h"
 #include "hw/simulated_bench.h"
 #include "render/egl_context.h"
+#include "assembly/test_folders.h"
 
 namespace loupe::assembly {
 namespace {
 
 constexpr std::uint64_t kSeed = 2;
 
-std::filesystem::path source_dir() {
-  const char* s = std::getenv("LOUPE_SOURCE_DIR");
-  return s ? std::filesystem::path(s) : std::filesystem::path();
-}
+using testing::source_dir;
 
 Peg002TrialOptions trial_options() {
   Peg002TrialOptions o;

@@ -23,10 +23,7 @@
 namespace loupe::assembly {
 namespace {
 
-std::filesystem::path source_dir() {
-  const char* s = std::getenv("LOUPE_SOURCE_DIR");
-  return s ? std::filesystem::path(s) : std::filesystem::path();
-}
+using testing::source_dir;
 
 using loupe::testing::eventually;
 
@@ -178,7 +175,9 @@ TEST_F(VirtualCameraStep, CalibratesCcd3FromTheAutomaticPairsAgainstTheTruthAndS
   const double saved_h = s.saves_held ? s.held_rms_px : s.stepwise_rms_px;
   const VirtualWizardStatus again = *ws_->state().virtual_wizard;  // a copy: state() returns one
   for (const auto& p : again.pairs) {
-    if (p.found) EXPECT_LT(std::abs(p.offset_px), 2.0 * saved_h + 1.0) << p.edge;
+    if (p.found) {
+      EXPECT_LT(std::abs(p.offset_px), 2.0 * saved_h + 1.0) << p.edge;
+    }
   }
 }
 
