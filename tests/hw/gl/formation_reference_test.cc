@@ -42,17 +42,17 @@ ImagingOptions noise_free_options(const BenchConfig& config, const std::string& 
   return o;
 }
 
-// Sub-pixel positions where a row (or column) crosses `level` steeply (>= 8 DN/px), with the
-// crossing's sign; a shading gradient that crosses it slowly is not an edge.
+// Sub-pixel positions where a row (or column) crosses `level` steeply (>= min_slope DN/px), with
+// the crossing's sign; a shading gradient that crosses it slowly is not an edge.
 struct Crossing {
   double at;
   bool rising;
 };
-std::vector<Crossing> crossings(const cv::Mat& line, double level) {
+std::vector<Crossing> crossings(const cv::Mat& line, double level, double min_slope) {
   std::vector<Crossing> out;
   for (int i = 0; i + 1 < line.cols; ++i) {
     const double a = line.at<std::uint8_t>(0, i), b = line.at<std::uint8_t>(0, i + 1);
-    if ((a - level) * (b - level) >= 0.0 || std::abs(b - a) < 8.0) continue;
+    if ((a - level) * (b - level) >= 0.0 || std::abs(b - a) < min_slope) continue;
     out.push_back({i + (level - a) / (b - a), b > a});
   }
   return out;
@@ -63,7 +63,9 @@ struct EdgeShift {
   double sum_abs = 0.0, max_abs = 0.0;
 };
 void compare_lines(const cv::Mat& ref, const cv::Mat& now, double level, EdgeShift& s) {
-  const std::vector<Crossing> r = crossings(ref, level), n = crossings(now, level);
+  // An edge of the reference (>= 8 DN/px) is found again where the new frame crosses the level
+  // near it at half that slope or more: one just at the threshold may fall a little below it.
+  const std::vector<Crossing> r = crossings(ref, level, 8.0), n = crossings(now, level, 4.0);
   for (const Crossing& c : r) {
     ++s.edges;
     double best = 1.5;
