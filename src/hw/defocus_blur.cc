@@ -121,7 +121,8 @@ struct LayerInput {
 // (many) nearer pixels.
 struct CoverageByDepth {
   cv::Mat all, behind;  // CV_32FC1, ceil(rows / 2) x ceil(cols / 2)
-  void add_members(const LayerInput& in, int k, const std::vector<Span>& member_spans);
+  void add_members(const LayerInput& in, int k, const std::vector<Span>& member_spans, int fs = 0, int gx0 = 0,
+                   int gy0 = 0, cv::Mat* M = nullptr, cv::Mat* ML = nullptr);
 };
 
 // Pixel x's membership of level k (coverage-weighted; 0 if it is not a member).
@@ -131,15 +132,30 @@ inline float membership(const std::int16_t* b, const float* w, const float* c, i
   return 0.0f;
 }
 
-void CoverageByDepth::add_members(const LayerInput& in, int k, const std::vector<Span>& member_spans) {
+// One pass over layer k's members: their coverage joins `behind` (2 x 2 cells) and, with M and
+// ML given, their membership and membership * radiance are summed into cells of f = 2^fs pixels
+// (the first at cell gx0, gy0 of the frame).
+void CoverageByDepth::add_members(const LayerInput& in, int k, const std::vector<Span>& member_spans, int fs,
+                                  int gx0, int gy0, cv::Mat* M, cv::Mat* ML) {
   for (int y = 0; y < in.bin.rows; ++y) {
     const Span& s = member_spans[y];
     if (s.x1 < s.x0) continue;
     const std::int16_t* b = in.bin.ptr<std::int16_t>(y);
     const float* w = in.weight.ptr<float>(y);
     const float* c = in.coverage.ptr<float>(y);
+    const float* l = in.radiance.ptr<float>(y);
     float* h = behind.ptr<float>(y >> 1);
-    for (int x = s.x0; x <= s.x1; ++x) h[x >> 1] += membership(b, w, c, x, k);
+    if (M == nullptr) {
+      for (int x = s.x0; x <= s.x1; ++x) h[x >> 1] += membership(b, w, c, x, k);
+      continue;
+    }
+    float* pm = M->ptr<float>((y >> fs) - gy0);
+    float* pl = ML->ptr<float>((y >> fs) - gy0);
+    for (int x = s.x0; x <= s.x1; ++x) {
+      const float mk = membership(b, w, c, x, k);
+      h[x >> 1] += mk;
+      pm[(x >> fs) - gx0] += mk, pl[(x >> fs) - gx0] += mk * l[x];
+    }
   }
 }
 
@@ -149,7 +165,7 @@ void CoverageByDepth::add_members(const LayerInput& in, int k, const std::vector
 // the result is interpolated bilinearly while it is composited over `out`, only where it is
 // non-zero. The fill's weight and ratio vary over a scale >= 6 f, so taking them per cell rather
 // than per pixel changes nothing visible.
-void coarse_layer(const LayerInput& in, const CoverageByDepth& depth, int k, double sigma, double sigma_fill,
+void coarse_layer(const LayerInput& in, CoverageByDepth& depth, int k, double sigma, double sigma_fill,
                   int f, const cv::Rect& roi, const std::vector<Span>& member_spans, cv::Mat& out) {
   const int rows = out.rows, cols = out.cols, fs = log2_of(f);
   const int gx0 = roi.x / f, gy0 = roi.y / f;
@@ -158,21 +174,7 @@ void coarse_layer(const LayerInput& in, const CoverageByDepth& depth, int k, dou
   const int px1 = std::min((gx0 + cw) * f, cols), py1 = std::min((gy0 + ch) * f, rows);
   thread_local cv::Mat M, N, ML, D, DL, A, P, BA, BP;
   for (cv::Mat* x : {&M, &N, &ML}) x->create(ch, cw, CV_32FC1), x->setTo(0);
-  for (int y = py0; y < py1; ++y) {
-    const Span& s = member_spans[y];
-    const int xa = std::max(s.x0, px0), xb = std::min(s.x1 + 1, px1);
-    if (xb <= xa) continue;
-    const std::int16_t* b = in.bin.ptr<std::int16_t>(y);
-    const float* w = in.weight.ptr<float>(y);
-    const float* c = in.coverage.ptr<float>(y);
-    const float* l = in.radiance.ptr<float>(y);
-    const int cy = (y >> fs) - gy0;
-    float *pm = M.ptr<float>(cy), *pl = ML.ptr<float>(cy);
-    for (int x = xa; x < xb; ++x) {
-      const float mk = membership(b, w, c, x, k);
-      pm[(x >> fs) - gx0] += mk, pl[(x >> fs) - gx0] += mk * l[x];
-    }
-  }
+  depth.add_members(in, k, member_spans, fs, gx0, gy0, &M, &ML);
   // Nearer coverage: the 2 x 2 cells' `all - behind`, summed into cells of f x f (f >= 2, even).
   const int h = f / 2, x2_end = (px1 + 1) / 2;
   for (int y2 = py0 / 2; y2 < (py1 + 1) / 2; ++y2) {
@@ -266,8 +268,8 @@ void coarse_layer(const LayerInput& in, const CoverageByDepth& depth, int k, dou
 // compositing then run only on the tiles where the layer has members or a nearer pixel that the
 // fill reaches, and on their neighbours (the blur's reach, <= 9 px, is within a tile), in runs of
 // tiles along each tile row with a margin of the blur's radius. Elsewhere the layer is zero.
-void fine_layer(const LayerInput& in, int k, double sigma, double sigma_fill, bool blur, const cv::Rect& roi,
-                const std::vector<Span>& member_spans, Workspace& ws, cv::Mat& out) {
+void fine_layer(const LayerInput& in, CoverageByDepth& depth, int k, double sigma, double sigma_fill, bool blur,
+                const cv::Rect& roi, const std::vector<Span>& member_spans, Workspace& ws, cv::Mat& out) {
   const TileBins& tiles = in.tiles;
   const int tx0 = roi.x >> kTileShift, tx1 = (roi.x + roi.width - 1) >> kTileShift;
   const int ty0 = roi.y >> kTileShift, ty1 = (roi.y + roi.height - 1) >> kTileShift;
@@ -288,24 +290,11 @@ void fine_layer(const LayerInput& in, int k, double sigma, double sigma_fill, bo
   const int gx0 = roi.x / ff, gy0 = roi.y / ff;
   const int cw = (roi.x + roi.width + ff - 1) / ff - gx0, ch = (roi.y + roi.height + ff - 1) / ff - gy0;
   std::optional<CellSampling> cols_at, rows_at;
+  if (!any_nearer) depth.add_members(in, k, member_spans);
   if (any_nearer) {
     M.create(ch, cw, CV_32FC1), ML.create(ch, cw, CV_32FC1);
     M.setTo(0), ML.setTo(0);
-    for (int y = roi.y; y < roi.y + roi.height; ++y) {
-      const Span& s = member_spans[y];
-      const int xa = std::max(s.x0, roi.x), xb = std::min(s.x1 + 1, roi.x + roi.width);
-      if (xb <= xa) continue;
-      const std::int16_t* b = in.bin.ptr<std::int16_t>(y);
-      const float* w = in.weight.ptr<float>(y);
-      const float* c = in.coverage.ptr<float>(y);
-      const float* l = in.radiance.ptr<float>(y);
-      float* pm = M.ptr<float>((y >> fs) - gy0);
-      float* pl = ML.ptr<float>((y >> fs) - gy0);
-      for (int x = xa; x < xb; ++x) {
-        const float mk = membership(b, w, c, x, k);
-        pm[(x >> fs) - gx0] += mk, pl[(x >> fs) - gx0] += mk * l[x];
-      }
-    }
+    depth.add_members(in, k, member_spans, fs, gx0, gy0, &M, &ML);
     for (int cy = 0; cy < ch; ++cy) {
       const int h = std::min((gy0 + cy + 1) * ff, roi.y + roi.height) - std::max((gy0 + cy) * ff, roi.y);
       float *pm = M.ptr<float>(cy), *pl = ML.ptr<float>(cy);
@@ -466,7 +455,14 @@ double defocus_sigma_px(double coc_px, double in_focus_sigma_px) {
 }
 
 cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const cv::Mat& part_mask,
-                     float background, const DefocusBlurOptions& options, const cv::Mat& coverage_in) {
+                     float background, const DefocusBlurOptions& options, const cv::Mat& coverage) {
+  cv::Mat out;
+  defocus_blur(radiance, signed_coc_px, part_mask, background, options, coverage, out);
+  return out;
+}
+
+void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const cv::Mat& part_mask, float background,
+                  const DefocusBlurOptions& options, const cv::Mat& coverage_in, cv::Mat& out) {
   options.check();
   LOUPE_CHECK(radiance.type() == CV_32FC1 && signed_coc_px.type() == CV_32FC1 &&
                   part_mask.type() == CV_8UC1 && radiance.size() == signed_coc_px.size() &&
@@ -487,8 +483,11 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
     for (int x = 0; x < cols; ++x)
       if (m[x]) coc_min = std::min(coc_min, c[x]), coc_max = std::max(coc_max, c[x]);
   }
-  cv::Mat out(radiance.size(), CV_32FC1, cv::Scalar(background));
-  if (coc_min > coc_max) return out;  // no part: the uniform background
+  LOUPE_CHECK(out.data == nullptr || (out.data != radiance.data && out.data != signed_coc_px.data),
+              "defocus_blur: out must not be an input");
+  out.create(radiance.size(), CV_32FC1);
+  out.setTo(background);
+  if (coc_min > coc_max) return;  // no part: the uniform background
   const std::vector<float> levels = make_levels(coc_min, coc_max, options);
   const int n_levels = static_cast<int>(levels.size());
 
@@ -558,7 +557,6 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
   }
   for (int k = 0; k < n_levels; ++k) {  // back to front
     if (x1[k] < 0) continue;
-    by_depth.add_members(input, k, member_spans[k]);
     const double sigma = defocus_sigma_px(levels[k], options.in_focus_sigma_px);
     const double sigma_fill = std::max({2.0 * sigma, 6.0, nearer_sigma[k]});  // >= 6: runs reduced
     const int margin = static_cast<int>(std::ceil(3.0 * sigma + 3.0 * sigma_fill)) + 1;
@@ -569,10 +567,9 @@ cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, cons
     if (blur && reduction(sigma) > 1) {
       coarse_layer(input, by_depth, k, sigma, sigma_fill, reduction(sigma), roi, member_spans[k], out);
     } else {
-      fine_layer(input, k, sigma, sigma_fill, blur, roi, member_spans[k], ws, out);
+      fine_layer(input, by_depth, k, sigma, sigma_fill, blur, roi, member_spans[k], ws, out);
     }
   }
-  return out;
 }
 
 }  // namespace loupe::hw

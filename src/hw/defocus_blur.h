@@ -37,6 +37,9 @@ struct DefocusBlurOptions {
 // every part pixel is covered whole. Returns the blurred CV_32FC1 radiance.
 cv::Mat defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const cv::Mat& part_mask,
                      float background, const DefocusBlurOptions& options, const cv::Mat& coverage = cv::Mat());
+// The same into `out` (not one of the inputs), reusing its memory where the size matches.
+void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const cv::Mat& part_mask, float background,
+                  const DefocusBlurOptions& options, const cv::Mat& coverage, cv::Mat& out);
 
 // Gaussian sigma (px) of the blur a pixel of CoC diameter `coc_px` gets.
 double defocus_sigma_px(double coc_px, double in_focus_sigma_px);

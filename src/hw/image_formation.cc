@@ -31,11 +31,12 @@ cv::Mat part_mask_of(const RenderResult& r) {
 // rendering (both are sampled at pixel centres). Where the coverage pass says a part covers some
 // of such a pixel, it joins the part pixels with the depth and radiance of a neighbour whose
 // centre is covered (4-neighbours first, then diagonals); one without any such neighbour (a sliver
-// thinner than a pixel) is left out.
-void extend_to_covered_edges(const cv::Mat& coverage, cv::Mat& mask, cv::Mat& depth, cv::Mat& light) {
-  const cv::Mat centre = mask.clone();
-  mask = mask.clone();
-  depth = depth.clone();
+// thinner than a pixel) is left out. mask and depth are the rendering's, extended into the
+// _out images; light is extended in place.
+void extend_to_covered_edges(const cv::Mat& coverage, const cv::Mat& centre, const cv::Mat& depth_in,
+                             cv::Mat& mask, cv::Mat& depth, cv::Mat& light) {
+  centre.copyTo(mask);
+  depth_in.copyTo(depth);
   static constexpr int kDu[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, kDv[8] = {0, 0, -1, 1, -1, -1, 1, 1};
   for (int r = 0; r < mask.rows; ++r) {
     const float* c = coverage.ptr<float>(r);
@@ -47,12 +48,22 @@ void extend_to_covered_edges(const cv::Mat& coverage, cv::Mat& mask, cv::Mat& de
         const int u = x + kDu[k], v = r + kDv[k];
         if (u < 0 || v < 0 || u >= mask.cols || v >= mask.rows || !centre.at<std::uint8_t>(v, u)) continue;
         m[x] = 255;
-        depth.at<float>(r, x) = depth.at<float>(v, u);
+        depth.at<float>(r, x) = depth_in.at<float>(v, u);
         light.at<float>(r, x) = light.at<float>(v, u);
         break;
       }
     }
   }
+}
+
+// Per-thread work images of ImageFormer::form, kept between frames: fresh 20 MB images at every
+// stage cost more in page faults than the stages themselves. None of them is ever returned.
+struct FormBuffers {
+  cv::Mat light, grey, mask, depth, coc, blurred, warped;
+};
+FormBuffers& form_buffers() {
+  thread_local FormBuffers b;
+  return b;
 }
 
 }  // namespace
@@ -204,6 +215,12 @@ ImageFormer::ImageFormer(ImageFormer&&) noexcept = default;
 ImageFormer& ImageFormer::operator=(ImageFormer&&) noexcept = default;
 
 cv::Mat ImageFormer::radiance(const RenderResult& rendering) const {
+  cv::Mat out;
+  radiance_into(rendering, out);
+  return out;
+}
+
+void ImageFormer::radiance_into(const RenderResult& rendering, cv::Mat& out) const {
   const cv::Size size(camera_.width, camera_.height);
   const std::string where = "image formation for camera " + camera_.name + ": ";
   if (rendering.depth_mm.type() != CV_32FC1 || rendering.depth_mm.size() != size)
@@ -211,36 +228,38 @@ cv::Mat ImageFormer::radiance(const RenderResult& rendering) const {
   if (!rendering.mask.empty() && (rendering.mask.type() != CV_8UC1 || rendering.mask.size() != size))
     throw Error(where + "the rendering's mask must be CV_8UC1 of the camera's size");
   const cv::Mat mask = part_mask_of(rendering);
-  cv::Mat out(size, CV_32FC1);
+  out.create(size, CV_32FC1);
   if (options_.illumination == Illumination::kBackLight) {
     out.setTo(options_.back_light_level);
     out.setTo(options_.silhouette_level, mask);
-    return out;
+    return;
   }
   if (rendering.color.type() != CV_8UC3 || rendering.color.size() != size)
     throw Error(where + "ring light needs the rendering's color (CV_8UC3) of the camera's size");
-  cv::Mat grey;
+  cv::Mat& grey = form_buffers().grey;
   cv::cvtColor(rendering.color, grey, cv::COLOR_BGR2GRAY);
-  grey.convertTo(out, CV_32FC1, options_.ring_light_gain / 255.0);
-  if (options_.ring_light_falloff) {
-    const double focus = focus_mm(rendering);
-    const double light_to_focus = options_.ring_light_distance_mm.value_or(focus);
-    if (light_to_focus > 0.0) {
-      for (int r = 0; r < out.rows; ++r) {
-        const float* z = rendering.depth_mm.ptr<float>(r);
-        const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
-        float* o = out.ptr<float>(r);
-        for (int c = 0; c < out.cols; ++c) {
-          if (!m[c]) continue;
-          // Distance from the light; faces nearer than a tenth of it are clamped (never closer).
-          const double d = std::max(light_to_focus + (z[c] - focus), 0.1 * light_to_focus);
-          o[c] *= static_cast<float>((light_to_focus / d) * (light_to_focus / d));
-        }
+  const double focus = options_.ring_light_falloff ? focus_mm(rendering) : 0.0;
+  const double light_to_focus = options_.ring_light_distance_mm.value_or(focus);
+  const bool falloff = options_.ring_light_falloff && light_to_focus > 0.0;
+  const float gain = static_cast<float>(options_.ring_light_gain / 255.0);
+  const float background = static_cast<float>(options_.background_level);
+  for (int r = 0; r < out.rows; ++r) {
+    const float* z = rendering.depth_mm.ptr<float>(r);
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
+    const std::uint8_t* g = grey.ptr<std::uint8_t>(r);
+    float* o = out.ptr<float>(r);
+    for (int c = 0; c < out.cols; ++c) {
+      if (!m[c]) {
+        o[c] = background;
+        continue;
       }
+      o[c] = gain * static_cast<float>(g[c]);
+      if (!falloff) continue;
+      // Distance from the light; faces nearer than a tenth of it are clamped (never closer).
+      const double d = std::max(light_to_focus + (z[c] - focus), 0.1 * light_to_focus);
+      o[c] *= static_cast<float>((light_to_focus / d) * (light_to_focus / d));
     }
   }
-  out.setTo(options_.background_level, mask == 0);
-  return out;
 }
 
 double ImageFormer::focus_mm(const RenderResult& rendering) const {
@@ -270,7 +289,9 @@ double ImageFormer::focus_mm(const RenderResult& rendering) const {
 }
 
 cv::Mat ImageFormer::form(const RenderResult& rendering, std::uint64_t frame_index) const {
-  cv::Mat light = radiance(rendering);
+  FormBuffers& buf = form_buffers();
+  cv::Mat& light = buf.light;
+  radiance_into(rendering, light);
   const float background = static_cast<float>(
       options_.illumination == Illumination::kBackLight ? options_.back_light_level : options_.background_level);
   cv::Mat mask = part_mask_of(rendering);
@@ -280,11 +301,14 @@ cv::Mat ImageFormer::form(const RenderResult& rendering, std::uint64_t frame_ind
     if (coverage.type() != CV_32FC1 || coverage.size() != light.size()) {
       throw Error("image formation for camera " + camera_.name + ": the rendering's coverage must be CV_32FC1 of the camera's size");
     }
-    extend_to_covered_edges(coverage, mask, depth, light);
+    extend_to_covered_edges(coverage, mask, depth, buf.mask, buf.depth, light);
+    mask = buf.mask, depth = buf.depth;
   }
+  cv::Mat* formed = &light;
   if (options_.defocus) {
     const DefocusModel model = defocus_model(camera_, options_, focus_mm(rendering));
-    cv::Mat coc(light.size(), CV_32FC1, cv::Scalar(0));
+    cv::Mat& coc = buf.coc;
+    coc.create(light.size(), CV_32FC1);
     // Depths outside the rendered range are glitches of the depth read-back (seen: single
     // pixels far behind the camera); they must not open a huge blur level.
     const float z_lo = static_cast<float>(camera_.near_mm), z_hi = static_cast<float>(camera_.far_mm);
@@ -293,11 +317,12 @@ cv::Mat ImageFormer::form(const RenderResult& rendering, std::uint64_t frame_ind
       const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
       float* c = coc.ptr<float>(r);
       for (int x = 0; x < coc.cols; ++x)
-        if (m[x]) c[x] = static_cast<float>(model.signed_coc_px(std::clamp(z[x], z_lo, z_hi)));
+        c[x] = m[x] ? static_cast<float>(model.signed_coc_px(std::clamp(z[x], z_lo, z_hi))) : 0.0f;
     }
     DefocusBlurOptions blur = options_.blur;
     blur.in_focus_sigma_px = model.in_focus_sigma_px;
-    light = defocus_blur(light, coc, mask, background, blur, coverage);
+    defocus_blur(light, coc, mask, background, blur, coverage, buf.blurred);
+    formed = &buf.blurred;
   } else if (!coverage.empty()) {
     // In focus: a pixel a silhouette crosses shows part and background in proportion.
     for (int r = 0; r < light.rows; ++r) {
@@ -309,9 +334,12 @@ cv::Mat ImageFormer::form(const RenderResult& rendering, std::uint64_t frame_ind
       }
     }
   }
-  if (warp_) light = warp_->apply(light, cv::INTER_LINEAR, cv::Scalar::all(background));
-  cv::multiply(light, electrons_per_radiance_, light);
-  return expose_sensor(light, options_.sensor, options_.seed, frame_index);
+  if (warp_) {
+    warp_->apply(*formed, buf.warped, cv::INTER_LINEAR, cv::Scalar::all(background));
+    formed = &buf.warped;
+  }
+  cv::multiply(*formed, electrons_per_radiance_, *formed);
+  return expose_sensor(*formed, options_.sensor, options_.seed, frame_index);
 }
 
 cv::Mat form_image(const RenderResult& rendering, const Camera& camera, const ImagingOptions& options,

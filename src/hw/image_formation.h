@@ -114,6 +114,8 @@ class ImageFormer {
   const cv::Mat& electrons_per_radiance() const { return electrons_per_radiance_; }
 
  private:
+  void radiance_into(const RenderResult& rendering, cv::Mat& out) const;
+
   Camera camera_;
   ImagingOptions options_;
   cv::Mat electrons_per_radiance_;  // CV_32FC1: exposure * full well * vignetting

@@ -30,14 +30,19 @@ DistortionWarp::DistortionWarp(const PinholeIntrinsics& in, cv::Size size) : siz
 
 cv::Mat DistortionWarp::apply(const cv::Mat& ideal, int interpolation,
                               const cv::Scalar& border) const {
+  cv::Mat out;
+  apply(ideal, out, interpolation, border);
+  return out;
+}
+
+void DistortionWarp::apply(const cv::Mat& ideal, cv::Mat& out, int interpolation, const cv::Scalar& border) const {
   if (ideal.size() != size_) {
     throw Error("DistortionWarp: image is " + std::to_string(ideal.cols) + "x" +
                 std::to_string(ideal.rows) + ", the warp was made for " +
                 std::to_string(size_.width) + "x" + std::to_string(size_.height));
   }
-  cv::Mat out;
+  LOUPE_CHECK(out.data != ideal.data, "DistortionWarp::apply: out must not be the input");
   cv::remap(ideal, out, map_x_, map_y_, interpolation, cv::BORDER_CONSTANT, border);
-  return out;
 }
 
 void DistortionWarp::apply_to(RenderResult& r, const cv::Scalar& background_bgr) const {

@@ -21,6 +21,8 @@ class DistortionWarp {
   // INTER_NEAREST for ids, masks, edges and depth (values must not be blended).
   cv::Mat apply(const cv::Mat& ideal, int interpolation = cv::INTER_LINEAR,
                 const cv::Scalar& border = cv::Scalar::all(0)) const;
+  // The same into `out` (not `ideal`), reusing its memory where the size and type match.
+  void apply(const cv::Mat& ideal, cv::Mat& out, int interpolation, const cv::Scalar& border) const;
 
   // Warps every output a rendering holds: colour bilinearly (background outside the ideal frame),
   // depth, ids, mask and edges by nearest neighbour.
