@@ -238,22 +238,20 @@ void ImageFormer::radiance_into(const RenderResult& rendering, cv::Mat& out) con
     throw Error(where + "ring light needs the rendering's color (CV_8UC3) of the camera's size");
   cv::Mat& grey = form_buffers().grey;
   cv::cvtColor(rendering.color, grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(out, CV_32FC1, options_.ring_light_gain / 255.0);
   const double focus = options_.ring_light_falloff ? focus_mm(rendering) : 0.0;
   const double light_to_focus = options_.ring_light_distance_mm.value_or(focus);
   const bool falloff = options_.ring_light_falloff && light_to_focus > 0.0;
-  const float gain = static_cast<float>(options_.ring_light_gain / 255.0);
   const float background = static_cast<float>(options_.background_level);
   for (int r = 0; r < out.rows; ++r) {
     const float* z = rendering.depth_mm.ptr<float>(r);
     const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
-    const std::uint8_t* g = grey.ptr<std::uint8_t>(r);
     float* o = out.ptr<float>(r);
     for (int c = 0; c < out.cols; ++c) {
       if (!m[c]) {
         o[c] = background;
         continue;
       }
-      o[c] = gain * static_cast<float>(g[c]);
       if (!falloff) continue;
       // Distance from the light; faces nearer than a tenth of it are clamped (never closer).
       const double d = std::max(light_to_focus + (z[c] - focus), 0.1 * light_to_focus);

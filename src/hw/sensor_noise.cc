@@ -1,10 +1,8 @@
 #include "hw/sensor_noise.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <string>
-#include <vector>
 
 #include "core/error.h"
 
@@ -20,39 +18,6 @@ std::uint64_t splitmix64(std::uint64_t x) {
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
   return x ^ (x >> 31);
-}
-
-// Standard normal draws at a nanosecond each: the 65536 quantiles Phi^-1((i + 0.5) / 65536),
-// scaled to unit variance, indexed by 16-bit slices of a counter-based generator. The tails are cut
-// at 4.3 sigma (a 2e-5 chance per pixel), which a frame's noise never shows. cv::RNG's Gaussian
-// took 5 ns a pixel, a quarter of a frame's formation budget.
-class NormalTable {
- public:
-  NormalTable() {
-    constexpr int kHalf = kSize / 2;
-    double z = 0.0, sum_sq = 0.0;
-    for (int i = kHalf; i < kSize; ++i) {  // ascending from the median; Newton from the last value
-      const double p = (i + 0.5) / kSize;
-      for (int it = 0; it < 6; ++it) {
-        const double cdf = 0.5 * std::erfc(-z / std::sqrt(2.0));
-        z -= (cdf - p) / (std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI));
-      }
-      table_[i] = static_cast<float>(z), table_[kSize - 1 - i] = static_cast<float>(-z);
-      sum_sq += 2.0 * z * z;
-    }
-    const float scale = static_cast<float>(1.0 / std::sqrt(sum_sq / kSize));
-    for (float& v : table_) v *= scale;
-  }
-  float operator[](std::uint64_t bits16) const { return table_[bits16 & (kSize - 1)]; }
-
- private:
-  static constexpr int kSize = 1 << 16;
-  std::array<float, kSize> table_;
-};
-
-const NormalTable& normal_table() {
-  static const NormalTable table;
-  return table;
 }
 
 // Inversion of the Poisson CDF; lambda is small here, so the loop is short.
@@ -97,22 +62,17 @@ cv::Mat expose_sensor(const cv::Mat& electrons, const SensorOptions& options, st
   const std::uint64_t frame_key = splitmix64(splitmix64(seed) ^ (frame_index * 0xd1b54a32d192ed03ULL));
   const int bands = (electrons.rows + kBandRows - 1) / kBandRows;
 
-  const NormalTable& normal = normal_table();
   const float shot = options.shot_noise ? 1.0f : 0.0f;
   cv::parallel_for_(cv::Range(0, bands), [&, g, black, full_well, read_var, read_sigma, shot](const cv::Range& range) {
     const int cols = electrons.cols;
-    std::vector<float> noise(static_cast<std::size_t>(cols) + 3);
-    float* n = noise.data();
+    cv::Mat normals(1, kBandRows * cols, CV_32FC1);
     for (int band = range.start; band < range.end; ++band) {
-      const std::uint64_t band_key = splitmix64(frame_key ^ static_cast<std::uint64_t>(band));
-      cv::RNG rng(band_key);  // for the exact Poisson draws of dark pixels
+      cv::RNG rng(splitmix64(frame_key ^ static_cast<std::uint64_t>(band)));
       const int r0 = band * kBandRows, r1 = std::min(electrons.rows, r0 + kBandRows);
-      std::uint64_t counter = 0;
+      rng.fill(normals, cv::RNG::NORMAL, 0.0, 1.0);
+      // After the band's normals the same generator gives the exact Poisson draws of dark pixels.
       for (int r = r0; r < r1; ++r) {
-        for (int c = 0; c < cols; c += 4) {
-          std::uint64_t bits = splitmix64(band_key + 0x9e3779b97f4a7c15ULL * ++counter);
-          for (int j = 0; j < 4; ++j, bits >>= 16) n[c + j] = normal[bits];
-        }
+        const float* n = normals.ptr<float>() + static_cast<std::ptrdiff_t>(r - r0) * cols;
         const float* e = electrons.ptr<float>(r);
         std::uint8_t* o = out.ptr<std::uint8_t>(r);
         // Gaussian shot and read noise, one draw of their summed variance (vectorised) ...
