@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
@@ -46,12 +47,67 @@ void smooth(const cv::Mat& src, cv::Mat& dst, double sigma) {
 // Full-frame work images, kept between calls: fresh 20 MB buffers per layer cost more in page
 // faults than the blur itself.
 struct Workspace {
-  cv::Mat m, n, ml, a, p, d, dl, ba, bp, weight, bin;
+  cv::Mat m, n, ml, a, p, d, dl, ba, bp, weight, bin, ones;
   void ensure(cv::Size size) {
     for (cv::Mat* x : {&m, &n, &ml, &a, &p, &d, &dl, &ba, &bp, &weight}) x->create(size, CV_32FC1);
     bin.create(size, CV_16SC1);
   }
+  const cv::Mat& ones_of(cv::Size size) {
+    if (ones.size() != size) ones = cv::Mat(size, CV_32FC1, cv::Scalar(1.0f));
+    return ones;
+  }
 };
+
+// A layer near focus (blurred at full resolution) often covers a few per cent of its work area:
+// its blur and compositing run only on the tiles of kTile x kTile pixels where it is non-zero and
+// on their neighbours (the blur reaches <= 9 px there), in runs along each row of tiles, each with
+// a margin of the blur's radius. Everywhere else the layer is exactly zero and leaves the
+// composite as it was, so the frame is the same bit for bit.
+constexpr int kTileShift = 5, kTile = 1 << kTileShift;
+
+// The layer (a, p over roi) blurred with sigma and laid over out, on the tiles of `source`
+// (ntx x nty tiles from the one holding roi's corner) and their neighbours.
+void blur_and_composite_on_tiles(const cv::Mat& a, const cv::Mat& p, cv::Mat& ba, cv::Mat& bp, double sigma,
+                                 const cv::Rect& roi, const std::vector<std::uint8_t>& source, int ntx, int nty,
+                                 cv::Mat& out) {
+  const int tx0 = roi.x >> kTileShift, ty0 = roi.y >> kTileShift;
+  std::vector<std::uint8_t> shown(source.size(), 0);
+  for (int ty = 0; ty < nty; ++ty)
+    for (int tx = 0; tx < ntx; ++tx) {
+      if (!source[ty * ntx + tx]) continue;
+      for (int dy = std::max(ty - 1, 0); dy <= std::min(ty + 1, nty - 1); ++dy)
+        for (int dx = std::max(tx - 1, 0); dx <= std::min(tx + 1, ntx - 1); ++dx) shown[dy * ntx + dx] = 1;
+    }
+  const int radius = static_cast<int>(std::ceil(3.0 * sigma));
+  const int k = 2 * radius + 1;
+  for (int ty = 0; ty < nty; ++ty) {
+    for (int tx = 0; tx < ntx;) {
+      if (!shown[ty * ntx + tx]) {
+        ++tx;
+        continue;
+      }
+      int te = tx;
+      while (te + 1 < ntx && shown[ty * ntx + te + 1]) ++te;
+      // In roi's coordinates (a, p, ba, bp are views of it).
+      const cv::Rect area(0, 0, roi.width, roi.height);
+      const cv::Rect core =
+          cv::Rect((tx0 + tx) * kTile - roi.x, (ty0 + ty) * kTile - roi.y, (te - tx + 1) * kTile, kTile) & area;
+      tx = te + 1;
+      const cv::Rect work =
+          cv::Rect(core.x - radius, core.y - radius, core.width + 2 * radius, core.height + 2 * radius) & area;
+      // Isolated: within roi the blur sees what the blur of the whole roi saw around the core.
+      cv::Mat bw = ba(work), pw = bp(work);
+      cv::GaussianBlur(a(work), bw, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
+      cv::GaussianBlur(p(work), pw, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
+      for (int y = core.y; y < core.y + core.height; ++y) {
+        const float* pa = ba.ptr<float>(y) + core.x;
+        const float* pp = bp.ptr<float>(y) + core.x;
+        float* o = out.ptr<float>(y + roi.y) + roi.x + core.x;
+        for (int x = 0; x < core.width; ++x) o[x] = pp[x] + (1.0f - std::min(pa[x], 1.0f)) * o[x];
+      }
+    }
+  }
+}
 
 // Per row of the frame, the columns [x0, x1] a layer's work needs (x1 < x0: none).
 struct Span {
@@ -59,6 +115,26 @@ struct Span {
   void add(int x) { x0 = std::min(x0, x), x1 = std::max(x1, x); }
   void add(const Span& s) { x0 = std::min(x0, s.x0), x1 = std::max(x1, s.x1); }
 };
+
+// Lays n pixels of a coarse layer over out: pixel x's coverage and premultiplied radiance are the
+// cell values a0 + t[x] da and p0 + t[x] dp (the pixels between two cell centres). Four or eight
+// at a time, with the same arithmetic as one at a time.
+void lay_run(float* out, const float* t, int n, float a0, float da, float p0, float dp) {
+  int x = 0;
+#if CV_SIMD
+  const cv::v_float32 va0 = cv::vx_setall_f32(a0), vda = cv::vx_setall_f32(da);
+  const cv::v_float32 vp0 = cv::vx_setall_f32(p0), vdp = cv::vx_setall_f32(dp), one = cv::vx_setall_f32(1.0f);
+  for (; x + cv::v_float32::nlanes <= n; x += cv::v_float32::nlanes) {
+    const cv::v_float32 vt = cv::vx_load(t + x);
+    const cv::v_float32 a = va0 + vt * vda, p = vp0 + vt * vdp;
+    cv::v_store(out + x, p + (one - cv::v_min(a, one)) * cv::vx_load(out + x));
+  }
+#endif
+  for (; x < n; ++x) {
+    const float a = a0 + t[x] * da, p = p0 + t[x] * dp;
+    out[x] = p + (1.0f - std::min(a, 1.0f)) * out[x];
+  }
+}
 
 // Layer k when its blur runs reduced by f: its membership m, the nearer coverage n and m * radiance
 // are averaged straight into cells of f x f pixels (aligned to the frame), the continuation
@@ -147,6 +223,12 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
     const int i = std::min(static_cast<int>(u), std::max(cw - 2, 0));
     xi[x - px0] = i, xt[x - px0] = cw > 1 ? u - static_cast<float>(i) : 0.0f;
   }
+  // Runs of pixels between the same two cell centres: [run_start[r], run_start[r + 1]) uses cell
+  // run_cell[r] and the next.
+  std::vector<int> run_start, run_cell;
+  for (int x = px0; x < px1; ++x)
+    if (x == px0 || xi[x - px0] != xi[x - px0 - 1]) run_start.push_back(x), run_cell.push_back(xi[x - px0]);
+  run_start.push_back(px1);
   std::vector<float> ra(cw + 1), rp(cw + 1);
   for (int y = py0; y < py1; ++y) {
     const float v = std::clamp((static_cast<float>(y) + 0.5f) / static_cast<float>(f) - 0.5f -
@@ -165,12 +247,11 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
     ra[cw] = ra[cw - 1], rp[cw] = rp[cw - 1];
     const int xa = std::max(px0, (gx0 + c0 - 1) * f), xb = std::min(px1, (gx0 + c1 + 2) * f);
     float* o = out.ptr<float>(y);
-    for (int x = xa; x < xb; ++x) {
-      const int i = xi[x - px0];
-      const float tx = xt[x - px0];
-      const float ax = ra[i] + tx * (ra[i + 1] - ra[i]);
-      const float pxv = rp[i] + tx * (rp[i + 1] - rp[i]);
-      o[x] = pxv + (1.0f - std::min(ax, 1.0f)) * o[x];
+    for (std::size_t r = 0; r + 1 < run_start.size(); ++r) {
+      const int s = std::max(run_start[r], xa), e = std::min(run_start[r + 1], xb);
+      if (e <= s) continue;
+      const int i = run_cell[r];
+      lay_run(o + s, xt.data() + (s - px0), e - s, ra[i], ra[i + 1] - ra[i], rp[i], rp[i + 1] - rp[i]);
     }
   }
 }
@@ -229,8 +310,9 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
   LOUPE_CHECK(coverage_in.empty() || (coverage_in.type() == CV_32FC1 && coverage_in.size() == radiance.size()),
               "defocus_blur: coverage must be CV_32FC1 of the radiance's size");
   // Each part pixel counts by the fraction of it the parts cover (1 without a coverage image).
-  cv::Mat coverage = coverage_in;
-  if (coverage.empty()) coverage = cv::Mat(radiance.size(), CV_32FC1, cv::Scalar(1.0f));
+  thread_local Workspace ws;
+  ws.ensure(radiance.size());
+  const cv::Mat& coverage = coverage_in.empty() ? ws.ones_of(radiance.size()) : coverage_in;
   const int rows = radiance.rows, cols = radiance.cols;
 
   float coc_min = std::numeric_limits<float>::max(), coc_max = -coc_min;
@@ -248,8 +330,6 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
   const std::vector<float> levels = make_levels(coc_min, coc_max, options);
   const int n_levels = static_cast<int>(levels.size());
 
-  thread_local Workspace ws;
-  ws.ensure(radiance.size());
   // Per pixel: the level just above its CoC (bin) and its tent weight towards that level.
   cv::Mat& bin = ws.bin;
   cv::Mat& weight = ws.weight;
@@ -270,8 +350,11 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
     float* w = weight.ptr<float>(r);
     for (int x = 0; x < cols; ++x) {
       if (!m[x]) continue;
-      int k = 0;
-      while (k + 1 < n_levels && levels[k + 1] >= c[x]) ++k;
+      // The last level from levels[1] on that is >= the CoC, else 0 (levels descend).
+      const float cx = c[x];
+      const int k = static_cast<int>(std::partition_point(levels.begin() + 1, levels.end(),
+                                                          [cx](float l) { return l >= cx; }) -
+                                     levels.begin()) - 1;
       if (k + 1 == n_levels) {  // at (or beyond) the nearest level
         b[x] = static_cast<std::int16_t>(k - 1 >= 0 ? k - 1 : 0);
         w[x] = k - 1 >= 0 ? 0.0f : 1.0f;
@@ -362,14 +445,24 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
         }
       }
     }
-    cv::Mat blurred_a = a, blurred_p = p;
-    if (sigma >= options.min_sigma_px) {
-      blurred_a = ws.ba(roi), blurred_p = ws.bp(roi);
-      smooth(a, blurred_a, sigma);
-      smooth(p, blurred_p, sigma);
+    if (sigma >= options.min_sigma_px && sigma >= 0.25) {  // below 0.25 px smooth() leaves it as it is
+      // The tiles where the layer is non-zero.
+      const int tx0 = roi.x >> kTileShift, ty0 = roi.y >> kTileShift;
+      const int ntx = ((roi.x + roi.width - 1) >> kTileShift) - tx0 + 1;
+      const int nty = ((roi.y + roi.height - 1) >> kTileShift) - ty0 + 1;
+      std::vector<std::uint8_t> source(static_cast<std::size_t>(ntx) * nty, 0);
+      for (int r = 0; r < roi.height; ++r) {
+        const float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
+        std::uint8_t* row = source.data() + static_cast<std::size_t>(((r + roi.y) >> kTileShift) - ty0) * ntx;
+        for (int x = 0; x < roi.width; ++x)
+          if (pa[x] != 0.0f || pp[x] != 0.0f) row[((x + roi.x) >> kTileShift) - tx0] = 1;
+      }
+      cv::Mat ba = ws.ba(roi), bp = ws.bp(roi);
+      blur_and_composite_on_tiles(a, p, ba, bp, sigma, roi, source, ntx, nty, out);
+      continue;
     }
     for (int r = 0; r < roi.height; ++r) {
-      const float *pa = blurred_a.ptr<float>(r), *pp = blurred_p.ptr<float>(r);
+      const float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
       float* o = out.ptr<float>(r + roi.y) + roi.x;
       for (int x = 0; x < roi.width; ++x) o[x] = pp[x] + (1.0f - std::min(pa[x], 1.0f)) * o[x];
     }
