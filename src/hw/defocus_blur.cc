@@ -334,41 +334,42 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
   cv::Mat& bin = ws.bin;
   cv::Mat& weight = ws.weight;
   bin.setTo(-1);
-  std::vector<cv::Rect> boxes(n_levels);
   std::vector<int> x0(n_levels, cols), x1(n_levels, -1), y0(n_levels, rows), y1(n_levels, -1);
   // Per level and row: the columns of its members, and those of pixels whose nearest level it is.
   std::vector<std::vector<Span>> level_spans(n_levels, std::vector<Span>(rows)), top_spans = level_spans;
-  auto grow = [&](int k, int x, int y) {
-    x0[k] = std::min(x0[k], x), x1[k] = std::max(x1[k], x);
-    y0[k] = std::min(y0[k], y), y1[k] = std::max(y1[k], y);
-    level_spans[k][y].add(x);
-  };
+  std::vector<Span> row_members(n_levels);
   for (int r = 0; r < rows; ++r) {
     const float* c = signed_coc_px.ptr<float>(r);
     const std::uint8_t* m = part_mask.ptr<std::uint8_t>(r);
     std::int16_t* b = bin.ptr<std::int16_t>(r);
     float* w = weight.ptr<float>(r);
+    std::fill(row_members.begin(), row_members.end(), Span{});
+    int k = 0;  // the last level from levels[1] on that is >= the CoC, else 0; near the last pixel's
     for (int x = 0; x < cols; ++x) {
       if (!m[x]) continue;
-      // The last level from levels[1] on that is >= the CoC, else 0 (levels descend).
-      const float cx = c[x];
-      const int k = static_cast<int>(std::partition_point(levels.begin() + 1, levels.end(),
-                                                          [cx](float l) { return l >= cx; }) -
-                                     levels.begin()) - 1;
+      while (k > 0 && levels[k] < c[x]) --k;
+      while (k + 1 < n_levels && levels[k + 1] >= c[x]) ++k;
       if (k + 1 == n_levels) {  // at (or beyond) the nearest level
         b[x] = static_cast<std::int16_t>(k - 1 >= 0 ? k - 1 : 0);
         w[x] = k - 1 >= 0 ? 0.0f : 1.0f;
-        if (k - 1 >= 0) grow(k - 1, x, r);
-        grow(k, x, r);
+        if (k - 1 >= 0) row_members[k - 1].add(x);
+        row_members[k].add(x);
         top_spans[k][r].add(x);
         continue;
       }
       const float t = (c[x] - levels[k + 1]) / (levels[k] - levels[k + 1]);
       b[x] = static_cast<std::int16_t>(k);
       w[x] = std::clamp(t, 0.0f, 1.0f);
-      grow(k, x, r);
-      grow(k + 1, x, r);
+      row_members[k].add(x);
+      row_members[k + 1].add(x);
       top_spans[w[x] < 1.0f ? k + 1 : k][r].add(x);
+    }
+    for (int j = 0; j < n_levels; ++j) {
+      const Span& s = row_members[j];
+      if (s.x1 < s.x0) continue;
+      level_spans[j][r] = s;
+      x0[j] = std::min(x0[j], s.x0), x1[j] = std::max(x1[j], s.x1);
+      y0[j] = std::min(y0[j], r), y1[j] = std::max(y1[j], r);
     }
   }
   // A layer's work covers its members and everything nearer (which hides its continuation).
