@@ -9,6 +9,7 @@
 #include "app/cli_reference.h"
 #include "core/build_info.h"
 #include "core/error.h"
+#include "core/printable_text.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"loupe: AR workstation for microscope-guided microassembly"};
@@ -46,7 +47,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const std::exception& e) {
-    std::cerr << "loupe: error: " << e.what() << '\n';
+    std::cerr << "loupe: error: " << loupe::printable_text(e.what()) << '\n';  // not every exception is ours
     return 1;
   }
   return 0;

@@ -1,6 +1,10 @@
 #include "core/error.h"
 
+#include "core/printable_text.h"
+
 namespace loupe {
+
+Error::Error(const std::string& message) : std::runtime_error(printable_text(message)) {}
 
 Error with_context(const std::string& context, const std::exception& inner) {
   return Error(context + ": " + inner.what());

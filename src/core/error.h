@@ -7,9 +7,10 @@
 
 namespace loupe {
 
+// The message is kept printable (core/printable_text.h): it may quote a file's bytes.
 class Error : public std::runtime_error {
  public:
-  explicit Error(const std::string& message) : std::runtime_error(message) {}
+  explicit Error(const std::string& message);
 };
 
 // Returns a new Error whose message is "context: original message".

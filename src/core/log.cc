@@ -1,6 +1,7 @@
 #include "core/log.h"
 
 #include "core/log_observer.h"
+#include "core/printable_text.h"
 
 #include <atomic>
 #include <cstdlib>
@@ -55,7 +56,8 @@ void set_log_observer(LogObserver o) {
 void set_log_level(LogLevel level) { current_level() = level; }
 LogLevel log_level() { return current_level(); }
 
-void log_message(LogLevel level, const std::string& message) {
+void log_message(LogLevel level, const std::string& raw_message) {
+  const std::string message = printable_text(raw_message);  // it may quote a file or a device
   std::lock_guard<std::mutex> lock(log_mutex());
   std::cerr << "[loupe " << to_string(level) << "] " << message << '\n';
   if (observer()) observer()(level, message);

@@ -157,6 +157,24 @@ TEST_F(Cli, BadScenesNameTheKey) {
   EXPECT_FALSE(fs::exists(out));  // nothing half-written
 }
 
+// A mutated file's bytes are quoted escaped (issue 16): raw 0xFF or an escape sequence from the
+// file never reaches the terminal, valid UTF-8 does.
+TEST_F(Cli, ErrorsQuoteAFilesBytesEscaped) {
+  // A byte that is never UTF-8, then a terminal's clear-screen sequence inside a string.
+  for (const std::string& content : {std::string("{\"name\": \"\xC2\xB5m\", \"models\": [\xff ]}"),
+                                     std::string("{\"name\": \"a\x1b[2J\"}")}) {
+    const fs::path mutated = dir_ / "mutated.json";
+    std::ofstream(mutated, std::ios::binary) << content;
+    const CommandResult r = run("render --scene " + mutated.string() + " --camera C --out " + (dir_ / "x.png").string());
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.output, HasSubstr(mutated.string() + ": invalid JSON"));
+    // (the JSON parser names a control character itself: "<U+001B>")
+    EXPECT_THAT(r.output, ::testing::AnyOf(HasSubstr("\\xFF"), HasSubstr("\\x1B"), HasSubstr("<U+001B>")));
+    EXPECT_EQ(r.output.find('\xff'), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find('\x1b'), std::string::npos) << r.output;
+  }
+}
+
 TEST_F(Cli, SessionRendersEveryCameraAndSaysWhere) {
   const CommandResult r = run("session --out " + (dir_ / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
