@@ -8,6 +8,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 target_link_libraries(loupe_hw PRIVATE PkgConfig::ARAVIS)
 loupe_warnings(loupe_hw)
-# The image formation's per-pixel loops (sqrt in the sensor noise, the blur's compositing) vectorise
-# only when sqrt need not set errno; nothing in loupe reads errno after a math function.
+# The sensor noise's per-pixel loop (a sqrt per pixel) vectorises only when sqrt need not set
+# errno; nothing in loupe reads errno after a math function.
 target_compile_options(loupe_hw PRIVATE -fno-math-errno)

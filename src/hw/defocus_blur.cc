@@ -62,7 +62,9 @@ struct Workspace {
 // its blur and compositing run only on the tiles of kTile x kTile pixels where it is non-zero and
 // on their neighbours (the blur reaches <= 9 px there), in runs along each row of tiles, each with
 // a margin of the blur's radius. Everywhere else the layer is exactly zero and leaves the
-// composite as it was, so the frame is the same bit for bit.
+// composite as it was, and within the margin OpenCV's separable Gaussian computes each output from
+// the same inputs as over the whole area, so the frame is the same bit for bit (the formation
+// reference test compares against frames made before).
 constexpr int kTileShift = 5, kTile = 1 << kTileShift;
 
 // The layer (a, p over roi) blurred with sigma and laid over out, on the tiles of `source`

@@ -31,8 +31,8 @@ cv::Mat part_mask_of(const RenderResult& r) {
 // rendering (both are sampled at pixel centres). Where the coverage pass says a part covers some
 // of such a pixel, it joins the part pixels with the depth and radiance of a neighbour whose
 // centre is covered (4-neighbours first, then diagonals); one without any such neighbour (a sliver
-// thinner than a pixel) is left out. mask and depth are the rendering's, extended into the
-// _out images; light is extended in place.
+// thinner than a pixel) is left out. centre and depth_in are the rendering's; mask and depth get
+// them extended (work images of their own); light is extended in place.
 void extend_to_covered_edges(const cv::Mat& coverage, const cv::Mat& centre, const cv::Mat& depth_in,
                              cv::Mat& mask, cv::Mat& depth, cv::Mat& light) {
   centre.copyTo(mask);
