@@ -10,7 +10,6 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-#include "core/json_reader.h"
 #include "hw/bench_config.h"
 #include "hw/image_formation.h"
 #include "hw/simulated_bench.h"
@@ -36,13 +35,7 @@ struct Fixture {
     const BenchConfig config =
         load_bench_config(std::string(LOUPE_SOURCE_DIR) + "/assets/benches/" + name + ".json");
     b.bench = std::make_unique<SimulatedBench>(config, context.get());
-    for (const Camera& cam : config.nominal.cameras) {
-      ImagingOptions o;
-      for (const CameraImagingConfig& ic : config.cameras)
-        if (ic.camera == cam.name && !ic.imaging.is_null())
-          o = imaging_options_from_json(JsonNode(ic.imaging, config.file.string(), ic.key_path));
-      b.options[cam.name] = o;
-    }
+    for (const Camera& cam : config.nominal.cameras) b.options[cam.name] = imaging_options_for(config, cam.name);
     return b;
   }
 };

@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "core/json_reader.h"
 #include "core/units.h"
 #include "hw/image_formation.h"
 #include "render/model_io.h"
@@ -71,12 +70,7 @@ double chessboard_square_for(const Camera& camera, double distance_mm, double bo
 
 FocusRange camera_focus_range(const hw::BenchConfig& config, const Camera& nominal, double max_coc_px) {
   if (!nominal.is_pinhole()) throw Error("calibration target: camera '" + nominal.name + "' is not a pinhole camera");
-  hw::ImagingOptions options;
-  for (const hw::CameraImagingConfig& ic : config.cameras) {
-    if (ic.camera == nominal.name && !ic.imaging.is_null()) {
-      options = hw::imaging_options_from_json(JsonNode(ic.imaging, config.file.string(), ic.key_path));
-    }
-  }
+  const hw::ImagingOptions options = hw::imaging_options_for(config, nominal.name);
   if (!options.focus_distance_mm) {
     throw Error(config.file.string() + ": camera '" + nominal.name +
                 "': the wizard needs imaging.focus_distance_mm to place the calibration target");

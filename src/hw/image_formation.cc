@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "hw/bench_config.h"
 #include "render/distortion_warp.h"
 #include "render/renderer.h"
 
@@ -143,6 +144,13 @@ ImagingOptions imaging_options_from_json(const JsonNode& node) {
     node.fail(e.what());  // "file: cameras[0].imaging: f_number: must be > 0, got -1"
   }
   return o;
+}
+
+ImagingOptions imaging_options_for(const BenchConfig& config, const std::string& camera) {
+  for (const CameraImagingConfig& ic : config.cameras)
+    if (ic.camera == camera && !ic.imaging.is_null())
+      return imaging_options_from_json(JsonNode(ic.imaging, config.file.string(), ic.key_path));
+  return ImagingOptions{};
 }
 
 double DefocusModel::signed_coc_px(double z_mm) const {

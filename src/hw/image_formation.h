@@ -23,6 +23,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <string>
 
 #include "core/camera.h"
 #include "hw/defocus_blur.h"
@@ -35,6 +36,8 @@ struct RenderResult;
 }  // namespace loupe
 
 namespace loupe::hw {
+
+struct BenchConfig;
 
 enum class Illumination {
   kBackLight,  // diffuse light behind the parts: a bright field, parts as dark silhouettes
@@ -77,6 +80,8 @@ struct ImagingOptions {
 
 // Every key optional (defaults above); errors name the file and key path.
 ImagingOptions imaging_options_from_json(const JsonNode& node);
+// A bench camera's "imaging" object of its bench file (the defaults where it has none).
+ImagingOptions imaging_options_for(const BenchConfig& config, const std::string& camera);
 
 // What the optics give a camera under `options`: per-depth CoC and the in-focus PSF.
 struct DefocusModel {

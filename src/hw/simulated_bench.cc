@@ -1,7 +1,6 @@
 #include "hw/simulated_bench.h"
 
 #include "core/error.h"
-#include "core/json_reader.h"
 #include "render/egl_context.h"
 
 namespace loupe::hw {
@@ -36,13 +35,8 @@ SimulatedBench::SimulatedBench(const BenchConfig& config, GlContext* context)
   }
   renderer_ = std::make_unique<Renderer>(*context);
   for (const Camera& cam : config.nominal.cameras) {
-    ImagingOptions options;
-    for (const CameraImagingConfig& ic : config.cameras) {
-      if (ic.camera == cam.name && !ic.imaging.is_null()) {
-        options = imaging_options_from_json(JsonNode(ic.imaging, config.file.string(), ic.key_path));
-      }
-    }
-    cameras_[cam.name] = std::make_unique<SimulatedCamera>(cam.name, world_, *renderer_, options);
+    cameras_[cam.name] =
+        std::make_unique<SimulatedCamera>(cam.name, world_, *renderer_, imaging_options_for(config, cam.name));
     cameras_[cam.name]->set_fault_hook(faults_.camera_hook(cam.name));
     camera_order_.push_back(cam.name);
   }

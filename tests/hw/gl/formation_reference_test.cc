@@ -12,7 +12,6 @@
 #include <string>
 #include <vector>
 
-#include "core/json_reader.h"
 #include "hw/bench_config.h"
 #include "hw/image_formation.h"
 #include "hw/simulated_world.h"
@@ -34,10 +33,7 @@ struct Case {
 std::string PrintToString(const Case& c) { return c.bench + "_" + c.camera; }
 
 ImagingOptions noise_free_options(const BenchConfig& config, const std::string& camera) {
-  ImagingOptions o;
-  for (const CameraImagingConfig& ic : config.cameras)
-    if (ic.camera == camera && !ic.imaging.is_null())
-      o = imaging_options_from_json(JsonNode(ic.imaging, config.file.string(), ic.key_path));
+  ImagingOptions o = imaging_options_for(config, camera);
   o.sensor.shot_noise = o.sensor.read_noise = false;
   return o;
 }
