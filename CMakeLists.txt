@@ -13,6 +13,17 @@ include(GNUInstallDirs)
 
 option(LOUPE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(LOUPE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# scripts/fuzz.sh: clang, every target instrumented for libFuzzer with ASan + UBSan, the fuzz
+# programs instead of the replay (fuzz/CMakeLists.txt).
+option(LOUPE_FUZZ "Build the libFuzzer programs (clang)" OFF)
+if(LOUPE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LOUPE_FUZZ needs clang (scripts/fuzz.sh sets it)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings are set per target (no global flags): see loupe_warnings().
 function(loupe_warnings target)
@@ -54,6 +65,7 @@ if(LOUPE_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+add_subdirectory(fuzz)
 if(LOUPE_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

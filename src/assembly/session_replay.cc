@@ -63,8 +63,8 @@ std::vector<SessionRecord> parse_session_log(const std::string& text, const std:
     nlohmann::json value;
     try {
       value = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::parse_error& e) {
-      // Each record is one write() ending in '\n': an unterminated last line is a write a crash
+    } catch (const nlohmann::json::exception& e) {
+      // Not JSON, or a number no double holds (out_of_range). Each record is one write() ending in '\n': an unterminated last line is a write a crash
       // cut short. Anything else is damage, and is reported where it is.
       if (!terminated) {
         if (truncated) *truncated = true;

@@ -9,6 +9,7 @@
 #include <regex>
 #include <set>
 
+#include "calib/file_storage_reading.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 
@@ -108,9 +109,9 @@ class Node {
     }
     cv::Mat m;
     try {
-      node_ >> m;
-    } catch (const cv::Exception& e) {
-      fail(std::string("unreadable matrix: ") + e.what());
+      m = read_opencv_matrix(node_);
+    } catch (const std::exception& e) {
+      fail(e.what());
     }
     if (m.rows != rows || m.cols != cols) {
       fail("expected a " + std::to_string(rows) + "x" + std::to_string(cols) + " matrix, got " +
@@ -337,13 +338,11 @@ void save_calibration_set(const CalibrationSet& set, const std::filesystem::path
   write_file_atomically(file, text);
 }
 
-CalibrationSet calibration_set_from_yaml(const std::string& yaml, const std::string& name) {
+namespace {
+
+CalibrationSet read_calibration_set(const std::string& yaml, const std::string& name) {
   cv::FileStorage fs;
-  try {
-    fs.open(yaml, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-  } catch (const cv::Exception& e) {
-    throw Error(name + ": not a readable OpenCV YAML file: " + e.what());
-  }
+  fs.open(yaml, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   if (!fs.isOpened()) throw Error(name + ": not a readable OpenCV YAML file");
   const Node root(fs.root(), name, "");
   CalibrationSet set;
@@ -365,6 +364,20 @@ CalibrationSet calibration_set_from_yaml(const std::string& yaml, const std::str
   if (root.has("jacobians")) set.jacobians = read_jacobians(root.at("jacobians"));
   validate_calibration_set(set, name);
   return set;
+}
+
+}  // namespace
+
+CalibrationSet calibration_set_from_yaml(const std::string& yaml, const std::string& name) {
+  try {
+    return read_calibration_set(yaml, name);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    // OpenCV's YAML parser throws for some malformed files (cv::Exception, and a std::length_error
+    // that it rethrows): the file is refused, named, never a crash of the caller.
+    throw Error(name + ": not a readable OpenCV YAML file: " + file_storage_error_reason(e));
+  }
 }
 
 CalibrationSet load_calibration_set(const std::filesystem::path& file) {

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "calib/file_storage_reading.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 
@@ -76,7 +77,7 @@ cv::Mat matrix_from(const Source& s, const std::string& key, int rows, int cols,
   if (rows <= 0 || cols <= 0) s.fail(key, "rows and cols must be positive, got " + std::to_string(rows) + " x " + std::to_string(cols));
   if (data.size() != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols)) {
     s.fail(key, "data has " + std::to_string(data.size()) + " numbers, rows x cols = " + std::to_string(rows) + " x " +
-                    std::to_string(cols) + " needs " + std::to_string(rows * cols));
+                    std::to_string(cols) + " needs " + std::to_string(static_cast<long long>(rows) * cols));
   }
   cv::Mat m(rows, cols, CV_64F);
   for (std::size_t i = 0; i < data.size(); ++i) {
@@ -92,9 +93,13 @@ class FileStorageSource final : public Source {
   explicit FileStorageSource(const std::string& file) : file_(file) {
     try {
       if (!fs_.open(file_, cv::FileStorage::READ)) throw Error(file_ + ": cannot open as OpenCV FileStorage YAML");
-    } catch (const cv::Exception& e) {
-      throw Error(file_ + ": not a valid OpenCV FileStorage file: " + e.msg);
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error(file_ + ": not a valid OpenCV FileStorage file: " + file_storage_error_reason(e));
     }
+    // FileNode::operator[] asserts on anything but a map: a top level of a list or a scalar.
+    if (!fs_.root().isMap()) throw Error(file_ + ": expected keys (key: value) at the top level");
   }
 
   [[noreturn]] void fail(const std::string& key, const std::string& message) const override {
@@ -133,9 +138,9 @@ class FileStorageSource final : public Source {
     if (n["dt"].empty() && !n["rows"].empty() && !n["data"].empty()) return ros_style(key, n);
     cv::Mat m;
     try {
-      n >> m;
-    } catch (const cv::Exception& e) {
-      fail(key, "expected an !!opencv-matrix: " + e.msg);
+      m = read_opencv_matrix(n);
+    } catch (const std::exception& e) {
+      fail(key, std::string("expected an !!opencv-matrix: ") + e.what());
     }
     if (m.empty()) fail(key, "expected an !!opencv-matrix (rows, cols, dt, data)");
     if (m.channels() != 1) fail(key, "expected a single-channel matrix");
@@ -180,11 +185,14 @@ struct YamlNode {
   int line = 0;
   std::string scalar;
   std::vector<std::string> items;
-  std::vector<std::pair<std::string, YamlNode>> entries;
+  // A map's keys and values, in file order. Two vectors, not one of pairs: a pair needs YamlNode
+  // complete here, which only vector itself does not (clang's libstdc++ build refuses the pair).
+  std::vector<std::string> keys;
+  std::vector<YamlNode> values;
 
   const YamlNode* find(const std::string& key) const {
-    for (const auto& [k, v] : entries) {
-      if (k == key) return &v;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      if (keys[i] == key) return &values[i];
     }
     return nullptr;
   }
@@ -297,7 +305,8 @@ class PlainYamlParser {
         value = scalar(rest, line.number);
       }
       if (at_ < lines_.size() && lines_[at_].indent > indent) fail(lines_[at_].number, "unexpected indentation");
-      map.entries.emplace_back(key, std::move(value));
+      map.keys.push_back(key);
+      map.values.push_back(std::move(value));
     }
     return map;
   }
@@ -482,7 +491,7 @@ class PlainYamlSource final : public Source {
   cv::Mat matrix(const std::string& key) const override {
     const YamlNode& n = node(key);
     if (n.kind != YamlNode::Kind::kMap) fail(key, "expected a matrix {rows, cols, data}");
-    for (const auto& [k, v] : n.entries) {
+    for (const std::string& k : n.keys) {
       if (k != "rows" && k != "cols" && k != "data") fail(key, "unexpected key '" + k + "' in a matrix {rows, cols, data}");
     }
     const YamlNode* rows = n.find("rows");
@@ -615,8 +624,15 @@ IntrinsicsFile load_intrinsics_yaml(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw Error(file + ": no such file");
   const std::string text = read_text(file);
-  if (is_opencv_storage(text)) return interpret(FileStorageSource(file));
-  return interpret(PlainYamlSource(file, text));
+  if (!is_opencv_storage(text)) return interpret(PlainYamlSource(file, text));
+  try {
+    return interpret(FileStorageSource(file));
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    // Whatever else OpenCV asserts on while the keys are read: the file is refused, named.
+    throw Error(file + ": not a valid OpenCV FileStorage file: " + file_storage_error_reason(e));
+  }
 }
 
 void write_intrinsics_yaml(const std::filesystem::path& path, const IntrinsicsRun& run) {

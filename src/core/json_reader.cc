@@ -24,7 +24,8 @@ nlohmann::json JsonNode::parse_file(const std::filesystem::path& file) {
   buffer << in.rdbuf();
   try {
     return nlohmann::json::parse(buffer.str());
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error for the syntax, out_of_range for a number no double holds ("1e999").
     throw Error(file.string() + ": invalid JSON: " + e.what());
   }
 }

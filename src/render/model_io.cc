@@ -10,8 +10,14 @@
 #include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <initializer_list>
+#include <iterator>
+#include <sstream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -485,15 +491,159 @@ std::optional<Eigen::Vector3f> material_color(const aiScene& scene, unsigned ind
   return std::nullopt;
 }
 
+// Assimp 5.2's PLY reader never returns on a header without its end_header line (a file cut
+// short, say): such a header is refused here first. The header is text, a few dozen lines in
+// practice; the limit only bounds the search in a large binary file that has none.
+void check_ply_header(const std::filesystem::path& file) {
+  constexpr std::size_t kMaxHeaderBytes = 1 << 20;
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  std::size_t read = 0;
+  bool first = true;
+  while (read < kMaxHeaderBytes && std::getline(in, line)) {
+    read += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (first && line != "ply") throw Error("not a PLY file (the first line is not \"ply\")");
+    first = false;
+    if (line == "end_header") return;
+  }
+  throw Error("PLY header without end_header (a truncated or damaged file)");
+}
+
+// Assimp 5.2's ASCII STL reader leaks the mesh it was building when it gives up on a file (a
+// facet of four vertices, a word where a number belongs): an ASCII STL is checked against the
+// grammar here first, so that Assimp only reads files it reads to the end.
+//   solid NAME  { facet normal N N N  outer loop  (vertex X Y Z){3}  endloop  endfacet }  endsolid NAME
+// (several solids may follow each other; the names are the rest of their line). A binary STL,
+// whose 80-byte header may also begin with "solid", is told apart by its size: 84 bytes plus 50
+// per triangle.
+class AsciiStlChecker {
+ public:
+  explicit AsciiStlChecker(const std::string& text) : text_(text) {}
+
+  void check() {
+    expect("solid");
+    skip_line();
+    std::string word;
+    while (next(word)) {
+      if (word == "endsolid") {
+        skip_line();
+        if (!next(word)) return;
+        if (word != "solid") refuse("expected 'solid' or the end after 'endsolid', found '" + word + "'");
+        skip_line();
+        continue;
+      }
+      if (word != "facet") refuse("expected 'facet' or 'endsolid', found '" + word + "'");
+      expect("normal");
+      numbers(3);
+      expect("outer");
+      expect("loop");
+      for (int v = 0; v < 3; ++v) {
+        expect("vertex");
+        numbers(3);
+      }
+      expect("endloop");
+      expect("endfacet");
+      ++facet_;
+    }
+  }
+
+ private:
+  bool next(std::string& word) {
+    while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
+    const std::size_t begin = pos_;
+    while (pos_ < text_.size() && !std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
+    word.assign(text_, begin, pos_ - begin);
+    return pos_ > begin;
+  }
+  void skip_line() {
+    while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
+  }
+  void expect(const char* keyword) {
+    std::string word;
+    if (!next(word)) refuse(std::string("ends where '") + keyword + "' belongs");
+    if (word != keyword) refuse(std::string("expected '") + keyword + "', found '" + word + "'");
+  }
+  void numbers(int count) {
+    std::string word;
+    for (int k = 0; k < count; ++k) {
+      if (!next(word)) refuse("ends where a number belongs");
+      char* end = nullptr;
+      const double value = std::strtod(word.c_str(), &end);
+      if (end != word.c_str() + word.size() || !std::isfinite(value)) {
+        refuse("'" + word + "' is not a finite number");
+      }
+    }
+  }
+  [[noreturn]] void refuse(const std::string& why) const {
+    throw Error("ASCII STL, facet " + std::to_string(facet_) + ": " + why);
+  }
+
+  const std::string& text_;
+  std::size_t pos_ = 0;
+  int facet_ = 0;
+};
+
+void check_ascii_stl(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.compare(0, 5, "solid") != 0) return;
+  if (text.size() >= 84) {
+    std::uint32_t triangles = 0;
+    std::memcpy(&triangles, text.data() + 80, sizeof triangles);
+    if (text.size() == 84 + 50 * static_cast<std::uint64_t>(triangles)) return;
+  }
+  AsciiStlChecker(text).check();
+}
+
+// Every face has indices, all within its mesh's vertices; each mesh's primitive types are set
+// from its faces (1 index: point, 2: line, 3: triangle, more: polygon), as the post-processing
+// steps trust them. The scene is the importer's own, before any step has run.
+void check_faces_and_set_primitive_types(const aiScene& scene_in) {
+  aiScene& scene = const_cast<aiScene&>(scene_in);
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    if (scene.mMeshes == nullptr || scene.mMeshes[m] == nullptr) throw Error("mesh " + std::to_string(m) + " missing");
+    aiMesh& mesh = *scene.mMeshes[m];
+    unsigned types = 0;
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices == 0 || face.mIndices == nullptr) {
+        throw Error("mesh " + std::to_string(m) + ": face " + std::to_string(f) + " has no vertices");
+      }
+      for (unsigned i = 0; i < face.mNumIndices; ++i) {
+        if (face.mIndices[i] >= mesh.mNumVertices) {
+          throw Error("mesh " + std::to_string(m) + ": face " + std::to_string(f) + " refers to vertex " +
+                      std::to_string(face.mIndices[i]) + " of " + std::to_string(mesh.mNumVertices));
+        }
+      }
+      types |= face.mNumIndices == 1   ? aiPrimitiveType_POINT
+               : face.mNumIndices == 2 ? aiPrimitiveType_LINE
+               : face.mNumIndices == 3 ? aiPrimitiveType_TRIANGLE
+                                       : aiPrimitiveType_POLYGON;
+    }
+    mesh.mPrimitiveTypes = types;
+  }
+}
+
 void load_with_assimp(const std::filesystem::path& file, const ModelLoadOptions& options,
                       Model& model) {
+  const std::string ext = lowercase(file.extension().string());
+  if (ext == ".ply") check_ply_header(file);
+  if (ext == ".stl") check_ascii_stl(file);
   Assimp::Importer importer;
   // Points and lines carry no surface: drop them instead of making empty parts.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  // Read first, check the faces, then post-process: Assimp's triangulation aborts the process
+  // (an ai_assert) on a mesh whose primitive types do not match its faces, which a damaged file
+  // gives (a PLY whose vertex properties do not match its binary data, say).
+  if (importer.ReadFile(file.string(), 0) == nullptr) {
+    throw Error(std::string("cannot import: ") + importer.GetErrorString());
+  }
+  check_faces_and_set_primitive_types(*importer.GetScene());
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                          aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-  const aiScene* scene = importer.ReadFile(file.string(), flags);
+  const aiScene* scene = importer.ApplyPostProcessing(flags);
   if (scene == nullptr) throw Error(std::string("cannot import: ") + importer.GetErrorString());
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) {
     throw Error("incomplete scene (no geometry imported)");

@@ -218,6 +218,8 @@ TEST_F(IntrinsicsFileTest, BadFilesAreErrorsThatNameTheFileAndKey) {
                                         "rows: 8\n   cols: 1\n   dt: d\n   data: [ -0.1, 0.01, 0., 0., 0.02, 0., 0., 0. ]"));
   EXPECT_EQ(load_intrinsics_yaml(path("eight.yml")).intrinsics.distortion[4], 0.02);
   expect_load_error("%YAML:1.0\n---\nthis: [is not: closed", "not a valid OpenCV FileStorage file");
+  // Found by fuzzing (tests/fuzz/): a top level that is not a map made OpenCV assert.
+  expect_load_error("%YAML:1.0\n---\n- 1\n- 2\n", "expected keys (key: value) at the top level");
   // Without OpenCV's header a file is read as ROS camera_info YAML, whose errors give the line.
   expect_load_error("this: [is not: closed", "line 1: cannot read as ROS camera_info YAML");
   try {

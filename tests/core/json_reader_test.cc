@@ -112,6 +112,14 @@ TEST_F(JsonReaderTest, SyntaxErrorAndMissingFileNameTheFile) {
               HasSubstr(missing.string() + ": cannot open file"));
 }
 
+TEST_F(JsonReaderTest, ANumberNoDoubleHoldsIsInvalidJsonNamingTheFile) {
+  // Found by fuzzing (tests/fuzz/): nlohmann's out_of_range escaped every loader as it was.
+  const auto big = write("big.json", "{\"a\": 1e999}");
+  const std::string msg = error_of([&] { JsonDocument doc(big); });
+  EXPECT_THAT(msg, HasSubstr(big.string() + ": invalid JSON"));
+  EXPECT_THAT(msg, HasSubstr("number overflow"));
+}
+
 TEST_F(JsonReaderTest, IsometryChecksRigidity) {
   const auto file = write("t.json", R"({
     "ok":      [[0, -1, 0, 1], [1, 0, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]],

@@ -694,5 +694,46 @@ TEST_F(ModelIoTest, HostileStlAndPly) {
   expect_error(path("bad_face.obj"));
 }
 
+// Found by fuzzing (tests/fuzz/): Assimp never returned on these, or leaked on them.
+TEST_F(ModelIoTest, PlyWithoutEndHeaderIsRefusedNotHung) {
+  write_bytes(path("cut.ply"), "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n");
+  EXPECT_THAT(expect_error(path("cut.ply")), HasSubstr("without end_header"));
+  write_bytes(path("not.ply"), "PLX\nformat ascii 1.0\nend_header\n");
+  EXPECT_THAT(expect_error(path("not.ply")), HasSubstr("not a PLY file"));
+}
+
+TEST_F(ModelIoTest, PlyFaceWithoutVerticesIsRefusedNotAborted) {
+  write_bytes(path("empty_face.ply"),
+              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
+              "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n0\n");
+  EXPECT_THAT(expect_error(path("empty_face.ply")), HasSubstr("face 1 has no vertices"));
+}
+
+TEST_F(ModelIoTest, AsciiStlFacetsAreTriangles) {
+  write_bytes(path("four.stl"),
+              "solid s\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n"
+              "   vertex 0 1 0\n   vertex 1 1 0\n  endloop\n endfacet\nendsolid s\n");
+  EXPECT_THAT(expect_error(path("four.stl")), HasSubstr("facet 0: expected 'endloop', found 'vertex'"));
+  write_bytes(path("open.stl"), "solid s\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
+                                " facet normal 0 0 1\n");
+  EXPECT_THAT(expect_error(path("open.stl")), HasSubstr("facet 0: expected 'vertex', found 'facet'"));
+  write_bytes(path("word.stl"), "solid s\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 zero\n");
+  EXPECT_THAT(expect_error(path("word.stl")), HasSubstr("'zero' is not a finite number"));
+  // Two solids, names with spaces and no endsolid name: all STL as it is written.
+  std::ostringstream two;
+  for (const char* name : {"first part", "second"}) {
+    two << "solid " << name << "\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n"
+        << "   vertex 0 1 0\n  endloop\n endfacet\nendsolid\n";
+  }
+  write_bytes(path("two.stl"), two.str());
+  EXPECT_EQ(load_model(path("two.stl")).triangle_count(), 2u);
+  // A binary STL whose 80-byte header begins with "solid", as some exporters write it, is binary.
+  std::string stl = stl_binary(2.0f);
+  stl.replace(0, 11, "solid cube ");
+  write_bytes(path("solid_header.stl"), stl);
+  expect_cube(load_model(path("solid_header.stl")), 2.0, "binary stl with a solid header");
+}
+
 }  // namespace
 }  // namespace loupe
