@@ -24,6 +24,13 @@ if(LOUPE_FUZZ)
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# scripts/test.sh --sanitize: every target under AddressSanitizer and UndefinedBehaviorSanitizer
+# (any compiler), undefined behaviour fatal so that a test meeting it fails.
+option(LOUPE_SANITIZE "Build with ASan + UBSan" OFF)
+if(LOUPE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings are set per target (no global flags): see loupe_warnings().
 function(loupe_warnings target)

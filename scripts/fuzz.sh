@@ -38,6 +38,8 @@ if ((${#targets[@]} == 0)); then
 fi
 export ASAN_SYMBOLIZER_PATH=/usr/bin/llvm-symbolizer-14
 export UBSAN_OPTIONS=print_stacktrace=1
+# Leaks inside libraries, which loupe cannot fix, are listed there; every other leak is a finding.
+export LSAN_OPTIONS=suppressions=$PWD/tests/lsan_suppressions.txt:print_suppressions=0
 summary=()
 failed=0
 for i in "${!targets[@]}"; do

@@ -104,14 +104,18 @@ void compute_normals(Part& part, double crease_angle_rad) {
   std::vector<std::uint32_t> indices(part.indices.size());
   for (std::size_t v = 0; v < part.positions.size(); ++v) {
     // Group the faces at v into smoothing groups: a face joins the first group whose seed normal
-    // is within the crease angle.
+    // is within the crease angle. A face of no area has no normal and adds nothing to a sum: it
+    // joins the first group, so that a vertex shared by thousands of them (a damaged file's
+    // polygon, fanned out) costs one pass, not one group each and a pass over all groups per face.
     std::vector<std::size_t> group_seed;
     std::vector<Eigen::Vector3f> group_sum;
     std::vector<std::uint32_t> group_vertex;
     for (std::size_t t : faces_of[v]) {
       std::size_t g = 0;
-      for (; g < group_seed.size(); ++g) {
-        if (face_normal[group_seed[g]].dot(face_normal[t]) >= cos_crease) break;
+      if (face_area[t] > 0 || group_seed.empty()) {
+        for (; g < group_seed.size(); ++g) {
+          if (face_normal[group_seed[g]].dot(face_normal[t]) >= cos_crease) break;
+        }
       }
       if (g == group_seed.size()) {
         group_seed.push_back(t);

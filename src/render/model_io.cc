@@ -492,20 +492,38 @@ std::optional<Eigen::Vector3f> material_color(const aiScene& scene, unsigned ind
 }
 
 // Assimp 5.2's PLY reader never returns on a header without its end_header line (a file cut
-// short, say): such a header is refused here first. The header is text, a few dozen lines in
-// practice; the limit only bounds the search in a large binary file that has none.
+// short, say), and allocates for an element count before it reads a value: a header without
+// end_header is refused here, and so is an element count beyond the bytes that follow the header
+// (an entry takes at least one byte, in text or binary), for which it would ask for gigabytes. The limit on the header only bounds the search in a
+// large binary file that has none; real headers are a few dozen lines.
 void check_ply_header(const std::filesystem::path& file) {
   constexpr std::size_t kMaxHeaderBytes = 1 << 20;
   std::ifstream in(file, std::ios::binary);
   std::string line;
-  std::size_t read = 0;
+  std::size_t header_bytes = 0;
   bool first = true;
-  while (read < kMaxHeaderBytes && std::getline(in, line)) {
-    read += line.size() + 1;
+  std::vector<std::pair<std::string, unsigned long long>> elements;
+  while (header_bytes < kMaxHeaderBytes && std::getline(in, line)) {
+    header_bytes += line.size() + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (first && line != "ply") throw Error("not a PLY file (the first line is not \"ply\")");
     first = false;
-    if (line == "end_header") return;
+    std::istringstream words(line);
+    std::string keyword, name;
+    unsigned long long count = 0;
+    if (words >> keyword && keyword == "element" && words >> name >> count) elements.emplace_back(name, count);
+    if (line == "end_header") {
+      std::error_code ec;
+      const auto size = std::filesystem::file_size(file, ec);
+      const unsigned long long body = ec || size < header_bytes ? 0 : size - header_bytes;
+      for (const auto& [element, entries] : elements) {
+        if (entries > body) {
+          throw Error("PLY element '" + element + "' claims " + std::to_string(entries) + " entries in a body of " +
+                      std::to_string(body) + " bytes");
+        }
+      }
+      return;
+    }
   }
   throw Error("PLY header without end_header (a truncated or damaged file)");
 }
@@ -514,7 +532,8 @@ void check_ply_header(const std::filesystem::path& file) {
 // facet of four vertices, a word where a number belongs): an ASCII STL is checked against the
 // grammar here first, so that Assimp only reads files it reads to the end.
 //   solid NAME  { facet normal N N N  outer loop  (vertex X Y Z){3}  endloop  endfacet }  endsolid NAME
-// (several solids may follow each other; the names are the rest of their line). A binary STL,
+// (several solids may follow each other; a name is the words up to the first facet, or after
+// endsolid up to the next solid, as Assimp skips them). A binary STL,
 // whose 80-byte header may also begin with "solid", is told apart by its size: 84 bytes plus 50
 // per triangle.
 class AsciiStlChecker {
@@ -523,17 +542,23 @@ class AsciiStlChecker {
 
   void check() {
     expect("solid");
-    skip_line();
     std::string word;
+    bool inside_solid = true, naming = true;  // naming: the words right after "solid"
     while (next(word)) {
-      if (word == "endsolid") {
-        skip_line();
-        if (!next(word)) return;
-        if (word != "solid") refuse("expected 'solid' or the end after 'endsolid', found '" + word + "'");
-        skip_line();
+      if (!inside_solid) {
+        // After "endsolid": its name, then perhaps another solid.
+        if (word == "solid") inside_solid = naming = true;
         continue;
       }
-      if (word != "facet") refuse("expected 'facet' or 'endsolid', found '" + word + "'");
+      if (word == "endsolid") {
+        inside_solid = false;
+        continue;
+      }
+      if (word != "facet") {
+        if (naming) continue;  // a word of the solid's name
+        refuse("expected 'facet' or 'endsolid', found '" + word + "'");
+      }
+      naming = false;
       expect("normal");
       numbers(3);
       expect("outer");
@@ -555,9 +580,6 @@ class AsciiStlChecker {
     while (pos_ < text_.size() && !std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
     word.assign(text_, begin, pos_ - begin);
     return pos_ > begin;
-  }
-  void skip_line() {
-    while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
   }
   void expect(const char* keyword) {
     std::string word;

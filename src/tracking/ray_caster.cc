@@ -159,21 +159,33 @@ struct RayCaster::Impl {
 
   Impl(const std::vector<SceneModel>& models, const RayCasterOptions& opts)
       : options(opts), device(opts.embree_config) {
-    top = rtcNewScene(device.get());
-    device.check("creating the top-level scene");
-    rtcSetSceneFlags(top, RTC_SCENE_FLAG_DYNAMIC);
-    rtcSetSceneBuildQuality(top, RTC_BUILD_QUALITY_LOW);
-    entries.reserve(models.size());
-    for (std::size_t i = 0; i < models.size(); ++i) add_model(models[i], static_cast<unsigned>(i));
-    commit();
+    // A throwing constructor gets no destructor call: release what was made before rethrowing,
+    // or the scenes, and the device they hold a reference to, leak (a model without a mesh did).
+    try {
+      top = rtcNewScene(device.get());
+      device.check("creating the top-level scene");
+      rtcSetSceneFlags(top, RTC_SCENE_FLAG_DYNAMIC);
+      rtcSetSceneBuildQuality(top, RTC_BUILD_QUALITY_LOW);
+      entries.reserve(models.size());
+      for (std::size_t i = 0; i < models.size(); ++i) add_model(models[i], static_cast<unsigned>(i));
+      commit();
+    } catch (...) {
+      release();
+      throw;
+    }
   }
 
-  ~Impl() {
+  ~Impl() { release(); }
+
+  void release() {
     for (auto& e : entries) {
       if (e.instance != nullptr) rtcReleaseGeometry(e.instance);
       if (e.scene != nullptr) rtcReleaseScene(e.scene);
+      e.instance = nullptr;
+      e.scene = nullptr;
     }
     if (top != nullptr) rtcReleaseScene(top);
+    top = nullptr;
   }
 
   void add_model(const SceneModel& sm, unsigned id) {

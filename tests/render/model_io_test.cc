@@ -681,7 +681,8 @@ TEST_F(ModelIoTest, HostileStlAndPly) {
   write_bytes(path("huge.ply"),
               "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\n"
               "property float y\nproperty float z\nend_header\n0 0 0\n");
-  expect_error(path("huge.ply"));
+  // Refused before Assimp allocates 48 GB for it (an out-of-memory abort under ASan).
+  EXPECT_THAT(expect_error(path("huge.ply")), HasSubstr("element 'vertex' claims 4000000000 entries"));
   write_bytes(path("bad_index.ply"),
               "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
               "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
@@ -708,6 +709,19 @@ TEST_F(ModelIoTest, PlyFaceWithoutVerticesIsRefusedNotAborted) {
               "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
               "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n0\n");
   EXPECT_THAT(expect_error(path("empty_face.ply")), HasSubstr("face 1 has no vertices"));
+}
+
+TEST_F(ModelIoTest, FacesOfNoAreaJoinTheFirstSmoothingGroup) {
+  // One triangle and 3000 of no area fanned around its first corner (a damaged file's polygon):
+  // they add no normal and make no copies of the corner (before, 3000 copies, built in a pass
+  // over every group for every face: 0.23 s for a 229-byte PLY, over libFuzzer's 1 s under ASan).
+  Part part;
+  part.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  part.indices = {0, 1, 2};
+  for (int k = 0; k < 3000; ++k) part.indices.insert(part.indices.end(), {0, 1, 1});
+  compute_normals(part, 0.5);
+  EXPECT_EQ(part.positions.size(), 3u);
+  for (const auto& n : part.normals) EXPECT_NEAR(n.z(), 1.0f, 1e-6f);
 }
 
 TEST_F(ModelIoTest, AsciiStlFacetsAreTriangles) {
