@@ -64,8 +64,9 @@ std::vector<SessionRecord> parse_session_log(const std::string& text, const std:
     try {
       value = nlohmann::json::parse(line);
     } catch (const nlohmann::json::exception& e) {
-      // Not JSON, or a number no double holds (out_of_range). Each record is one write() ending in '\n': an unterminated last line is a write a crash
-      // cut short. Anything else is damage, and is reported where it is.
+      // Not JSON, or a number no double holds (out_of_range). Each record is one write() ending
+      // in '\n': an unterminated last line is a write a crash cut short. Anything else is damage,
+      // and is reported where it is.
       if (!terminated) {
         if (truncated) *truncated = true;
         break;

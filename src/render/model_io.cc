@@ -494,8 +494,9 @@ std::optional<Eigen::Vector3f> material_color(const aiScene& scene, unsigned ind
 // Assimp 5.2's PLY reader never returns on a header without its end_header line (a file cut
 // short, say), and allocates for an element count before it reads a value: a header without
 // end_header is refused here, and so is an element count beyond the bytes that follow the header
-// (an entry takes at least one byte, in text or binary), for which it would ask for gigabytes. The limit on the header only bounds the search in a
-// large binary file that has none; real headers are a few dozen lines.
+// (an entry takes at least one byte, in text or binary), for which it would ask for gigabytes.
+// The limit on the header only bounds the search in a large binary file that has none; real
+// headers are a few dozen lines.
 void check_ply_header(const std::filesystem::path& file) {
   constexpr std::size_t kMaxHeaderBytes = 1 << 20;
   std::ifstream in(file, std::ios::binary);
@@ -533,9 +534,8 @@ void check_ply_header(const std::filesystem::path& file) {
 // grammar here first, so that Assimp only reads files it reads to the end.
 //   solid NAME  { facet normal N N N  outer loop  (vertex X Y Z){3}  endloop  endfacet }  endsolid NAME
 // (several solids may follow each other; a name is the words up to the first facet, or after
-// endsolid up to the next solid, as Assimp skips them). A binary STL,
-// whose 80-byte header may also begin with "solid", is told apart by its size: 84 bytes plus 50
-// per triangle.
+// endsolid up to the next solid, as Assimp skips them). A binary STL, whose 80-byte header may
+// also begin with "solid", is told apart by its size: 84 bytes plus 50 per triangle.
 class AsciiStlChecker {
  public:
   explicit AsciiStlChecker(const std::string& text) : text_(text) {}
