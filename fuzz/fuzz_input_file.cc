@@ -31,15 +31,9 @@ struct ScratchFolder {
 
 ScratchFolder::ScratchFolder()
     : root(std::filesystem::temp_directory_path() / ("loupe-fuzz-" + std::to_string(::getpid()))) {
-  std::filesystem::create_directories(root / "models");
+  std::filesystem::create_directories(root);
   const std::filesystem::path assets = LOUPE_FUZZ_ASSET_DIR;
-  for (const auto& entry : std::filesystem::directory_iterator(assets / "models")) {
-    if (entry.path().extension() != ".glb") continue;
-    const std::filesystem::path link = root / "models" / entry.path().filename();
-    std::error_code ignored;
-    std::filesystem::remove(link, ignored);
-    std::filesystem::create_symlink(entry.path(), link);
-  }
+  std::filesystem::create_directory_symlink(assets / "models", root / "models");
   // The example scenes, for bench files that name "../scenes/paper000.json".
   std::filesystem::create_directories(root / "scenes");
   for (const auto& entry : std::filesystem::directory_iterator(assets / "scenes")) {
