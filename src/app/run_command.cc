@@ -23,6 +23,7 @@
 #include "core/error.h"
 #include "core/units.h"
 #include "hw/bench_config.h"
+#include "hw/simulated_bench.h"
 
 namespace loupe::app {
 namespace {
@@ -36,6 +37,7 @@ struct RunArgs {
   double um_per_px = 3.0;  // peg002: CCD-3's resolution
   std::filesystem::path calibration;  // a hardware bench's calibration set
   bool simulate = false;
+  bool serial_stages = false;  // hardware in the loop: the stages over the SHOT serial driver
 };
 
 std::string fixed(double v, int digits) {
@@ -51,6 +53,22 @@ calib::CalibrationSet calibration_set_of(const assembly::JacobianCalibrationResu
   return set;
 }
 
+// Says which pseudo-terminals the stages answer on (hardware in the loop), and returns the
+// report's words for it ("" on the plain simulated bench).
+std::string say_serial_stages(hw::SimulatedBench& bench, const std::string& procedure) {
+  const hw::SerialStages* serial = bench.serial_stages();
+  if (serial == nullptr) return "";
+  std::string ports;
+  for (const auto& [port, axes] : serial->ports()) {
+    std::string names;
+    for (const auto& a : axes) names += (names.empty() ? "" : ", ") + a;
+    ports += (ports.empty() ? "" : "; ") + port + " (" + names + ")";
+  }
+  std::cerr << procedure << ": stages over the SHOT serial driver: " << ports << "\n";
+  return " Every stage ran over loupe's SHOT serial driver to simulated SHOT controllers on pseudo-terminals "
+         "(hardware in the loop).";
+}
+
 // Paper 000's alignment: calibration, procedure, its part of the report. Returns its summary.
 assembly::ProcedureSummary run_align000(const RunArgs& a, const hw::BenchConfig& base, assembly::RunReport& report) {
   const std::filesystem::path session_dir = a.out / "align000_session";
@@ -59,6 +77,7 @@ assembly::ProcedureSummary run_align000(const RunArgs& a, const hw::BenchConfig&
   assembly::ProcedureSummary summary;
   summary.procedure = "align000";
   assembly::Align000Outcome outcome;
+  std::string serial_note;
   {
     assembly::SessionOptions so;
     so.overwrite = true;
@@ -71,6 +90,7 @@ assembly::ProcedureSummary run_align000(const RunArgs& a, const hw::BenchConfig&
       assembly::Session& s;
       ~ForgetClock() { s.set_bench_clock(nullptr); }
     } forget_clock{session};
+    serial_note = say_serial_stages(trial.bench(), "align000");
     std::cerr << "align000: calibrating the image Jacobians on the simulated bench (seed " << a.seed << ")\n";
     if (trial.calibrate(outcome)) {
       const auto* cal = trial.calibration();
@@ -128,7 +148,7 @@ assembly::ProcedureSummary run_align000(const RunArgs& a, const hw::BenchConfig&
       ", controller '" + a.controller + "'. Steps are control cycles (one command, settle, grab, measure each); " +
       "a cycle whose images close one stage also serves the next. Final errors are the world's truth at the end of " +
       "position alignment, before the insertion: B's rotation relative to A about A's axes, and where B's axis " +
-      "crosses A's top face.");
+      "crosses A's top face." + serial_note);
 
   std::cout << "align000: " << (outcome.success ? "succeeded" : "FAILED") << " in " << outcome.counts.control_steps
             << " control steps (coarse " << outcome.counts.coarse << ", fine " << outcome.counts.fine << ", position "
@@ -158,6 +178,7 @@ assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& b
   assembly::ProcedureSummary summary;
   summary.procedure = "peg002";
   assembly::Peg002Outcome outcome;
+  std::string serial_note;
   {
     assembly::SessionOptions so;
     so.overwrite = true;
@@ -169,6 +190,7 @@ assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& b
       assembly::Session& s;
       ~ForgetClock() { s.set_bench_clock(nullptr); }
     } forget_clock{session};
+    serial_note = say_serial_stages(trial.bench(), "peg002");
     std::cerr << "peg002: running the peg-in-hole procedure on the simulated bench (seed " << a.seed << ", CCD-3 at "
               << a.um_per_px << " um/px)\n";
     outcome = trial.run();
@@ -190,7 +212,7 @@ assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& b
   report.notes.push_back("peg002 (paper 002, §II.B, §VI) on the simulated bench '" + base.name + "', seed " +
                          std::to_string(a.seed) + ", CCD-3 at " + fixed(a.um_per_px, 1) +
                          " um/px. Errors are the hole centre minus the peg's tip (world X, Z); the final ones are the "
-                         "world's truth when the insertion started: the tip against the hole axis.");
+                         "world's truth when the insertion started: the tip against the hole axis." + serial_note);
   std::cout << "peg002: " << (outcome.success ? "inserted" : "FAILED") << " (align X " << outcome.counts.align_x
             << ", align Z " << outcome.counts.align_z << " cycles; " << outcome.procedure_steps << " procedure steps)\n";
   if (!outcome.success) std::cout << "  reason: " << outcome.reason << "\n";
@@ -207,6 +229,13 @@ assembly::ProcedureSummary run_peg002(const RunArgs& a, const hw::BenchConfig& b
               << fixed(*outcome.intrinsics_principal_point_error_px, 1) << " px\n";
   }
   return summary;
+}
+
+// The bench file as the simulated run uses it.
+hw::BenchConfig simulated_bench(const RunArgs& a, const std::filesystem::path& file) {
+  hw::BenchConfig c = hw::load_bench_config(file);
+  c.serial_stages = a.serial_stages;
+  return c;
 }
 
 void run(const RunArgs& a) {
@@ -226,14 +255,14 @@ void run(const RunArgs& a) {
   report.title = "loupe run";
   if (a.procedure == "peg002") {
     const std::filesystem::path peg_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper002.json" : a.bench;
-    report.procedures.push_back(run_peg002(a, hw::load_bench_config(peg_file), report));
+    report.procedures.push_back(run_peg002(a, simulated_bench(a, peg_file), report));
   } else {
-    const hw::BenchConfig base = hw::load_bench_config(bench_file);
+    const hw::BenchConfig base = simulated_bench(a, bench_file);
     report.procedures.push_back(run_align000(a, base, report));
   }
   if (a.procedure == "all") {
     // --bench is align000's; peg002 runs on paper 002's bench.
-    report.procedures.push_back(run_peg002(a, hw::load_bench_config(default_asset_dir() / "benches" / "paper002.json"), report));
+    report.procedures.push_back(run_peg002(a, simulated_bench(a, default_asset_dir() / "benches" / "paper002.json"), report));
   }
   assembly::write_run_report(a.out, report);
   std::cout << "report: " << (a.out / "report.html").string() << ", summary: " << (a.out / "summary.json").string()
@@ -268,6 +297,9 @@ void add_run_command(CLI::App& app) {
                   "A hardware bench's calibration set (the Jacobians for align000, CCD-3's intrinsics for peg002)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--simulate", args->simulate, "Simulate the bench even when its file has a hardware section");
+  cmd->add_flag("--serial-stages", args->serial_stages,
+                "Hardware in the loop: every stage of the simulated bench over the real SHOT serial driver, to "
+                "simulated SHOT controllers on pseudo-terminals");
   cmd->callback([args] { run(*args); });
 }
 

@@ -91,6 +91,10 @@ struct BenchConfig {
   std::vector<CameraImagingConfig> cameras;
   std::vector<ContactRule> contacts;
   std::optional<HardwareConfig> hardware;
+  // Not read from the file: the simulated bench's stages reached over the real SHOT serial driver,
+  // each pair of axes behind a simulated controller on a pseudo-terminal (hardware in the loop:
+  // `loupe run --serial-stages`, hw/serial_stages.h).
+  bool serial_stages = false;
 };
 
 // Reads and checks a bench file; errors name the file and the key path. Axis and camera names

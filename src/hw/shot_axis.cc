@@ -59,6 +59,7 @@ void ShotAxis::move_to(double position) {
 void ShotAxis::stop() {
   try {
     controller_->stop(shot::channel_of_axis(config_.channel));
+    target_.reset();
   } catch (const Error& e) {
     throw with_context("SHOT axis '" + config_.name + "'", e);
   }
@@ -67,6 +68,7 @@ void ShotAxis::stop() {
 void ShotAxis::emergency_stop() {
   try {
     controller_->emergency_stop();
+    target_.reset();
   } catch (const Error& e) {
     throw with_context("SHOT axis '" + config_.name + "'", e);
   }
@@ -81,7 +83,7 @@ AxisStatus ShotAxis::status() const {
   }
   AxisStatus out;
   out.position = from_pulses(s.positions_pulses[config_.channel - 1]);
-  out.target = target_;
+  out.target = target_.value_or(out.position);
   out.moving = s.busy;
   out.at_limit = s.at_limit(config_.channel);
   out.fault = !s.ack1_ok;

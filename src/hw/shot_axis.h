@@ -3,6 +3,7 @@
 // rad, converted to controller pulses with the axis's pulses per unit; the two axes of one
 // controller share it.
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "hw/axis.h"
@@ -35,8 +36,9 @@ class ShotAxis : public Axis {
   // A move to the nearest whole pulse (A: then G:).
   void move_to(double position) override;
   void stop() override;            // L:<channel>
-  void emergency_stop() override;  // L:E: stops both axes of the controller
-  // One Q: exchange. `moving` is the controller's busy flag, which covers both of its axes.
+  void emergency_stop() override;  // L:E: stops both axes of the controller (this axis forgets its target)
+  // One Q: exchange. `moving` is the controller's busy flag, which covers both of its axes;
+  // `target` the last commanded position (the position itself before any and after a stop).
   // Throws loupe::Error naming the axis when the controller does not answer properly.
   AxisStatus status() const override;
 
@@ -46,7 +48,9 @@ class ShotAxis : public Axis {
  private:
   std::shared_ptr<ShotController> controller_;
   ShotAxisConfig config_;
-  double target_ = 0.0;
+  // The last commanded position; none before the first move and after a stop, when the axis's
+  // target is where it is (a controller found at 3 mm is not told to go back to 0 by move_by).
+  std::optional<double> target_;
 };
 
 }  // namespace loupe::hw

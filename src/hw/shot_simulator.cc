@@ -102,6 +102,7 @@ struct ShotSimulator::State {
   bool fault_always = false;
   std::string fault_prefix;  // only commands starting with it are hit
   std::vector<std::string> received;
+  bool hang_up_after_reply = false;  // kHangUp struck: cut the line once the command is done
   Clock::time_point last_update = Clock::now();
 
   ~State() {
@@ -110,18 +111,30 @@ struct ShotSimulator::State {
     }
   }
 
-  // Brings the motion up to now (wall clock); the manual clock moves only in advance_time().
+  const std::shared_ptr<ShotChannelDrive>& drive(int i) const { return options.drives[static_cast<std::size_t>(i)]; }
+
+  // Brings the motion up to now (wall clock; the manual clock moves only in advance_time()), and
+  // the channels with a drive to where their drive is.
   void catch_up() {
+    for (int i = 0; i < 2; ++i) {
+      if (!drive(i)) continue;
+      AxisMotion& a = axes[i];
+      a.position = static_cast<double>(drive(i)->position());
+      a.moving = drive(i)->moving();
+      if (a.homing && !a.moving) a.origin = 0;
+      if (!a.moving) a.homing = false;
+    }
     if (options.manual_clock) return;
     const auto now = Clock::now();
     advance(std::chrono::duration<double>(now - last_update).count());
     last_update = now;
   }
 
+  // The simulator's own motion (channels without a drive).
   void advance(double seconds) {
     for (int i = 0; i < 2; ++i) {
       AxisMotion& a = axes[i];
-      if (!a.moving) continue;
+      if (!a.moving || drive(i)) continue;
       const double step = a.speed.fast_pps * seconds;
       const double to_go = a.target - a.position;
       if (std::abs(to_go) <= step) {
@@ -143,6 +156,7 @@ struct ShotSimulator::State {
   }
 
   bool at_limit(int i) const {
+    if (drive(i)) return drive(i)->at_limit();
     return axes[i].position <= static_cast<double>(options.negative_limit_pulses[i]) ||
            axes[i].position >= static_cast<double>(options.positive_limit_pulses[i]);
   }
@@ -212,6 +226,7 @@ struct ShotSimulator::State {
       if (!(*which)[i]) continue;
       axes[i].target = 0;
       axes[i].moving = axes[i].homing = true;
+      if (drive(i)) drive(i)->move_to(0);
     }
     return accept();
   }
@@ -270,6 +285,7 @@ struct ShotSimulator::State {
       }
       a.moving = a.target != a.position;
       a.homing = false;
+      if (drive(i)) drive(i)->move_to(static_cast<std::int64_t>(std::llround(a.target)));
     }
     pending.reset();
     // A move that starts on the switch it is heading for ends at once.
@@ -279,14 +295,17 @@ struct ShotSimulator::State {
 
   std::string stop(ArgReader& arg) {
     std::array<bool, 2> which{true, true};
-    if (!arg.take('E')) {
+    const bool emergency = arg.take('E');
+    if (!emergency) {
       const auto named = arg.axes();
       if (!named) return refuse();
       which = *named;
     }
     if (!arg.done()) return refuse();
     for (int i = 0; i < 2; ++i) {
-      if (which[i]) axes[i].moving = axes[i].homing = false;
+      if (!which[i]) continue;
+      axes[i].moving = axes[i].homing = false;
+      if (drive(i)) emergency ? drive(i)->emergency_stop() : drive(i)->stop();
     }
     return accept();
   }
@@ -339,11 +358,23 @@ struct ShotSimulator::State {
       reply = refuse();
     }
     switch (f) {
+      case ShotFault::kHangUp: hang_up_after_reply = true; return std::nullopt;
       case ShotFault::kGarble: return garbled(reply);
       case ShotFault::kTruncate: return reply.substr(0, reply.size() / 2);
       case ShotFault::kSilent: return std::nullopt;
       default: return reply;
     }
+  }
+
+  // The line cut: both ends of the pty closed, so the client's port reports a hang-up. The
+  // controller itself carries on (a move under way runs to its end), as one whose cable is pulled.
+  void hang_up() {
+    std::lock_guard lock(mutex);
+    for (int* fd : {&master, &slave}) {
+      if (*fd >= 0) ::close(*fd);
+      *fd = -1;
+    }
+    LOUPE_LOG(kInfo, "SHOT simulator " << path << ": line cut (injected fault)");
   }
 
   void send(const std::string& reply) {
@@ -362,7 +393,11 @@ struct ShotSimulator::State {
         if (errno == EINTR) continue;
         return;
       }
-      if ((fds[1].revents & POLLIN) != 0) return;
+      if ((fds[1].revents & POLLIN) != 0) {
+        char why = 'q';
+        if (::read(wake_pipe[0], &why, 1) == 1 && why == 'd') hang_up();
+        return;
+      }
       if ((fds[0].revents & POLLIN) == 0) {
         // Hang-up without data cannot happen while we hold the slave; do not spin if it does.
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -377,6 +412,10 @@ struct ShotSimulator::State {
         input.erase(0, lf + 1);
         if (!line.empty() && line.back() == '\r') line.pop_back();
         if (const auto reply = respond(line)) send(*reply);
+        if (hang_up_after_reply) {
+          hang_up();
+          return;
+        }
       }
       if (input.size() > 4096) input.clear();  // noise without line ends
     }
@@ -390,6 +429,7 @@ ShotSimulator::ShotSimulator(ShotSimulatorOptions options) : state_(std::make_un
     s.axes[i].position = static_cast<double>(s.options.initial_positions_pulses[i]);
     s.axes[i].speed = s.options.speed;
   }
+  s.catch_up();  // channels with a drive start where it is
   termios raw{};
   ::cfmakeraw(&raw);
   raw.c_cflag |= CLOCAL | CREAD;
@@ -428,6 +468,14 @@ void ShotSimulator::inject_fault(ShotFault fault, bool always, const std::string
 }
 
 void ShotSimulator::clear_faults() { inject_fault(ShotFault::kNone, false); }
+
+void ShotSimulator::disconnect() {
+  const char cut = 'd';
+  if (::write(state_->wake_pipe[1], &cut, 1) < 0) {
+    throw Error(std::string("SHOT simulator: cannot reach its server thread: ") + std::strerror(errno));
+  }
+  if (state_->server.joinable()) state_->server.join();
+}
 
 void ShotSimulator::advance_time(std::chrono::milliseconds dt) {
   std::lock_guard lock(state_->mutex);

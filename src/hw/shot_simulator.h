@@ -12,7 +12,12 @@
 // Fault injection (what a cable, a wrong baud rate or a confused controller does): answer NG,
 // garble the reply, cut it short, or stay silent, for the next command or for every one. A
 // command whose reply is garbled, truncated or lost is still carried out (only the line is bad);
-// one answered NG is not.
+// one answered NG is not. disconnect() closes the line, as a pulled cable or a controller switched
+// off mid-move does.
+//
+// Channel drives: a channel may front another model's mechanics instead of the simulator's own
+// constant-speed one (ShotChannelDrive): the simulated world's stepper drives, so that a whole
+// simulated bench runs over the real serial driver (hardware in the loop, hw/serial_stages.h).
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -24,6 +29,19 @@
 #include "hw/shot_protocol.h"
 
 namespace loupe::hw {
+
+// The mechanics behind one channel, in pulses from the mechanical origin. Called on the simulator's
+// server thread (and from its truth accessors): implementations guard what they share.
+class ShotChannelDrive {
+ public:
+  virtual ~ShotChannelDrive() = default;
+  virtual void move_to(std::int64_t pulses) = 0;
+  virtual void stop() = 0;            // L:1, L:2, L:W
+  virtual void emergency_stop() = 0;  // L:E
+  virtual std::int64_t position() const = 0;
+  virtual bool moving() const = 0;
+  virtual bool at_limit() const = 0;  // a hard limit switch is active
+};
 
 struct ShotSimulatorOptions {
   std::string name = "SHOT-302GS";  // the reply to ?:N
@@ -39,6 +57,9 @@ struct ShotSimulatorOptions {
   std::array<std::int64_t, 2> initial_positions_pulses{0, 0};
   // When true, simulated time stands still except through advance_time(): deterministic tests.
   bool manual_clock = false;
+  // Per channel: the drive that moves it (null: the simulator's own motion at the F speed; the
+  // hard limits and initial position above apply to those only).
+  std::array<std::shared_ptr<ShotChannelDrive>, 2> drives;
 };
 
 enum class ShotFault {
@@ -47,6 +68,8 @@ enum class ShotFault {
   kGarble,    // the reply's bytes scrambled (line noise, wrong baud rate)
   kTruncate,  // only the first half of the reply, then CR LF
   kSilent,    // no reply at all
+  kHangUp,    // the command is carried out, then the line is cut for good before the reply (see
+              // disconnect()): with the prefix "G:", a cable pulled just as a move starts
 };
 
 class ShotSimulator {
@@ -64,6 +87,9 @@ class ShotSimulator {
   // `command_prefix` (e.g. "G:"), only commands starting with it are hit.
   void inject_fault(ShotFault fault, bool always = false, const std::string& command_prefix = "");
   void clear_faults();
+  // Closes the line for good: the client's next read or write fails (the port hung up), and the
+  // axes stop where they are, as a controller switched off does.
+  void disconnect();
 
   // Moves simulated time on (manual_clock only; with the wall clock it is a programmer error).
   void advance_time(std::chrono::milliseconds dt);

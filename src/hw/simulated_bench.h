@@ -37,6 +37,9 @@ class SimulatedBench : public Bench {
   // Fault injection (hw/simulated_faults.h): lost frames of a camera, stalled axes.
   SimulatedFaults& faults() { return faults_; }
   const SimulatedFaults& faults() const { return faults_; }
+  // The simulated SHOT controllers behind the axes when the config asks for serial stages (their
+  // faults: NG, garbage, silence, a cut line); null otherwise.
+  SerialStages* serial_stages() { return world_.serial_stages(); }
   // The calibration target holder (see SimulatedWorld::hold_target).
   void hold_target(const std::string& name, std::shared_ptr<const Model> target,
                    const Eigen::Isometry3d& world_from_target) {

@@ -98,8 +98,10 @@ SimulatedWorld::SimulatedWorld(const BenchConfig& config) : config_(config) {
     }
   }
   // Stages: drives with scale errors, axes slightly misaligned.
+  std::vector<std::vector<std::shared_ptr<StepperAxis>>> drives;
   for (const StageConfig& sc : config_.stages) {
     TrueStage stage{&sc, {}};
+    drives.emplace_back();
     for (const AxisConfig& ac : sc.axes) {
       StepperAxisOptions drive = ac.drive;
       drive.scale_error = d.axis_scale_rel * unit(rng);
@@ -107,9 +109,17 @@ SimulatedWorld::SimulatedWorld(const BenchConfig& config) : config_(config) {
       const Eigen::Vector3d direction =
           (small_rotation(rng, deg_to_rad(d.axis_misalignment_deg)) * ac.direction).normalized();
       stage.axes.push_back({axis, direction, ac.pivot_mm});
-      motion_.add_axis(axis, ac.limits);
+      drives.back().push_back(axis);
     }
     stages_.push_back(std::move(stage));
+  }
+  // The motion layer commands the drives directly, or over the serial driver.
+  if (config_.serial_stages) serial_ = std::make_unique<SerialStages>(drives, drives_mutex_);
+  for (std::size_t s = 0; s < stages_.size(); ++s) {
+    for (std::size_t a = 0; a < drives[s].size(); ++a) {
+      const std::shared_ptr<Axis> axis = serial_ ? serial_->axis(drives[s][a]->name()) : drives[s][a];
+      motion_.add_axis(axis, config_.stages[s].axes[a].limits);
+    }
   }
 }
 
@@ -122,19 +132,23 @@ void SimulatedWorld::advance(double dt_s) {
     dt_s -= h;
     // Held for the step: an emergency stop from another thread lands between steps.
     const auto lock = motion_.hold();
-    clock_.advance(h);
-    bool moving = false;
-    for (auto& stage : stages_) {
-      for (auto& axis : stage.axes) {
-        moving = moving || axis.drive->status().moving;
-        axis.drive->advance(h);
+    std::optional<std::string> contact;
+    {
+      std::lock_guard drives_lock(drives_mutex_);
+      clock_.advance(h);
+      bool moving = false;
+      for (auto& stage : stages_) {
+        for (auto& axis : stage.axes) {
+          moving = moving || axis.drive->status().moving;
+          axis.drive->advance(h);
+        }
       }
+      if (moving && !config_.contacts.empty() && !contact_) contact = find_contact(config_.contacts, true_scene());
     }
-    if (moving && !config_.contacts.empty() && !contact_) {
-      if (auto c = find_contact(config_.contacts, true_scene())) {
-        contact_ = c;
-        motion_.report_fault("contact: " + *c);
-      }
+    // Outside the drives' lock: over serial stages, stopping them needs their controllers' threads.
+    if (contact) {
+      contact_ = contact;
+      motion_.report_fault("contact: " + *contact);
     }
   }
   motion_.poll();
@@ -151,6 +165,7 @@ double SimulatedWorld::settle(double max_s, double step_s) {
 
 Eigen::Isometry3d SimulatedWorld::stage_motion(const std::string& name, bool is_camera) const {
   const auto lock = motion_.hold();  // the drives' true positions, consistent with each other
+  std::lock_guard drives_lock(drives_mutex_);
   Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
   for (const TrueStage& stage : stages_) {
     const auto& list = is_camera ? stage.config->carries_cameras : stage.config->carries_models;
@@ -297,6 +312,7 @@ nlohmann::json SimulatedWorld::truth_json() const {
     }
     j["cameras"][cam.name] = c;
   }
+  std::lock_guard drives_lock(drives_mutex_);
   for (const TrueStage& stage : stages_) {
     for (const TrueAxis& axis : stage.axes) {
       const bool rot = axis.drive->kind() == AxisKind::kRotation;

@@ -13,6 +13,7 @@
 
 #include "hw/bench_config.h"
 #include "hw/motion_layer.h"
+#include "hw/serial_stages.h"
 #include "hw/sim_clock.h"
 #include "hw/stepper_axis.h"
 #include "render/scene.h"
@@ -26,6 +27,9 @@ class SimulatedWorld {
   MotionLayer& motion() { return motion_; }
   const MotionLayer& motion() const { return motion_; }
   const SimClock& clock() const { return clock_; }
+  // With the bench config's serial_stages: the simulated SHOT controllers every axis goes through
+  // (for injected faults); null otherwise.
+  SerialStages* serial_stages() { return serial_.get(); }
 
   // Advances the simulated time, moving every axis, in steps of at most 1 ms. After each step the
   // contact rules are checked: a contact stops every axis where it happened and latches a fault
@@ -85,6 +89,9 @@ class SimulatedWorld {
   Scene truth_initial_;  // true parts (scaled copies) and cameras at the initial stage positions
   std::vector<double> part_scales_;
   std::vector<TrueStage> stages_;
+  // Held while the drives step or are read, and by the serial stages' controller threads.
+  mutable std::recursive_mutex drives_mutex_;
+  std::unique_ptr<SerialStages> serial_;  // before motion_, whose axes talk to it
   MotionLayer motion_;
   SimClock clock_;
   std::optional<std::string> contact_;

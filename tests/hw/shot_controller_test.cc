@@ -383,5 +383,91 @@ TEST_F(ShotControllerTest, AxisErrorsNameTheAxisAndTheController) {
               HasSubstr("pulses per rad must be positive"));
 }
 
+TEST(ShotAxisTarget, StartsWhereTheControllerIsAndForgetsItsTargetOnAStop) {
+  ShotSimulatorOptions o = manual_clock_options();
+  o.initial_positions_pulses = {3000, 0};  // found at 1.5 mm (2 pulses per um)
+  ShotSimulator sim(o);
+  auto controller = std::make_shared<ShotController>(sim.device_path(), test_controller_options());
+  ShotAxis x(controller, ShotAxisConfig::translation("stage_x", 1, 2.0));
+  EXPECT_DOUBLE_EQ(x.status().target, 1.5);  // not 0: move_by(+1 um) must not mean "go to 0.001 mm"
+  x.move_to(2.0);
+  EXPECT_DOUBLE_EQ(x.status().target, 2.0);
+  sim.advance_time(500ms);  // 500 of the 1000 pulses
+  x.emergency_stop();
+  EXPECT_DOUBLE_EQ(x.status().target, 1.75);  // where it stopped
+}
+
+// A channel that fronts another model's mechanics (the simulated world's drives, over which the
+// hardware-in-the-loop bench runs): the simulator passes its moves and stops on and reports where
+// the drive is.
+class RecordingDrive : public ShotChannelDrive {
+ public:
+  void move_to(std::int64_t pulses) override { moves.push_back(pulses), target = pulses; }
+  void stop() override { stops.push_back("stop"), target = position_now; }
+  void emergency_stop() override { stops.push_back("emergency"), target = position_now; }
+  std::int64_t position() const override { return position_now; }
+  bool moving() const override { return target != position_now; }
+  bool at_limit() const override { return limit; }
+  std::vector<std::int64_t> moves;
+  std::vector<std::string> stops;
+  std::int64_t position_now = 40, target = 40;
+  bool limit = false;
+};
+
+TEST(ShotChannelDrives, MovesStopsAndStatusGoThroughTheDrive) {
+  auto drive = std::make_shared<RecordingDrive>();
+  ShotSimulatorOptions o = manual_clock_options();
+  o.drives[1] = drive;  // channel 2; channel 1 keeps the simulator's own motion
+  ShotSimulator sim(o);
+  ShotController controller(sim.device_path(), test_controller_options());
+  EXPECT_EQ(controller.status().positions_pulses, (Pulses{0, 40}));
+  controller.move_absolute(2, 1000);
+  EXPECT_THAT(drive->moves, ElementsAre(1000));
+  EXPECT_TRUE(controller.busy());
+  sim.advance_time(10s);  // the simulator's clock does not move a channel with a drive
+  EXPECT_EQ(controller.status().positions_pulses, (Pulses{0, 40}));
+  drive->position_now = 1000;
+  EXPECT_FALSE(controller.busy());
+  EXPECT_EQ(controller.status().positions_pulses, (Pulses{0, 1000}));
+  controller.move_relative(2, -250);
+  EXPECT_THAT(drive->moves, ElementsAre(1000, 750));
+  controller.stop(shot::Channel::kAxis2);
+  controller.emergency_stop();
+  EXPECT_THAT(drive->stops, ElementsAre("stop", "emergency"));
+  drive->limit = true;
+  EXPECT_EQ(controller.status().limits, shot::Limits::kAxis2);
+  // Homing drives the channel to the mechanical origin; the logical origin follows on arrival.
+  controller.set_logical_origin(shot::Channel::kAxis2);
+  EXPECT_EQ(controller.status().positions_pulses[1], 0);
+  controller.home(shot::Channel::kAxis2);
+  EXPECT_EQ(drive->moves.back(), 0);
+  drive->position_now = 0;
+  EXPECT_EQ(controller.status().positions_pulses[1], 0);
+}
+
+TEST(ShotLineCut, EveryLaterCallFailsNamingThePortAndAMoveUnderWayRunsOn) {
+  ShotSimulator sim(manual_clock_options());
+  ShotController controller(sim.device_path(), test_controller_options());
+  controller.move_relative(1, 1000);
+  sim.disconnect();
+  EXPECT_THAT(error_of([&] { controller.status(); }), HasSubstr("SHOT controller on " + sim.device_path()));
+  EXPECT_THAT(error_of([&] { controller.emergency_stop(); }), HasSubstr("`L:E`"));
+  sim.advance_time(2s);
+  EXPECT_EQ(sim.positions_pulses(), (Pulses{1000, 0}));  // nobody could stop it
+}
+
+TEST(ShotLineCut, ALineCutAsAMoveStartsFailsTheGoAndTheMoveRunsOn) {
+  ShotSimulator sim(manual_clock_options());
+  ShotController controller(sim.device_path(), test_controller_options());
+  sim.inject_fault(ShotFault::kHangUp, false, "G:");
+  // The G: is carried out, and its reply lost with the line.
+  EXPECT_THAT(error_of([&] { controller.move_relative(2, -400); }),
+              HasSubstr("SHOT controller on " + sim.device_path() + ": `G:` (after `M:2-P400`)"));
+  EXPECT_TRUE(sim.busy());
+  EXPECT_THAT(error_of([&] { controller.emergency_stop(); }), HasSubstr("`L:E`"));
+  sim.advance_time(1s);
+  EXPECT_EQ(sim.positions_pulses(), (Pulses{0, -400}));
+}
+
 }  // namespace
 }  // namespace loupe::hw
