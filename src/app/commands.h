@@ -24,6 +24,7 @@ void add_run_command(CLI::App& app);
 void add_trials_command(CLI::App& app);
 void add_register_command(CLI::App& app);
 void add_gui_command(CLI::App& app);
+void add_report_command(CLI::App& app);
 
 // The subcommand `name` of app that groups several commands (`loupe calib intrinsics`, `loupe calib
 // virtual`, ...), created on first use, so that each command's file adds itself to the group.

@@ -1,5 +1,6 @@
 // loupe: the command line. Each subcommand is a thin front end over the library modules.
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <utility>
@@ -12,6 +13,9 @@
 #include "core/printable_text.h"
 
 int main(int argc, char** argv) {
+  // A file-size limit (ulimit -f) must fail the write that meets it, as a full disk does, and not
+  // kill loupe mid-move: the error then stops the procedure and its stages safely.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"loupe: AR workstation for microscope-guided microassembly"};
   app.require_subcommand(1);
   app.set_version_flag("--version", loupe::loupe_version_line(), "Print the version and the git commit it was built from");
@@ -23,6 +27,7 @@ int main(int argc, char** argv) {
   loupe::app::add_calib_virtual_command(app);
   loupe::app::add_trials_command(app);
   loupe::app::add_register_command(app);
+  loupe::app::add_report_command(app);
   loupe::app::add_session_command(app);
   loupe::app::add_render_command(app);
   loupe::app::add_view_command(app);
@@ -35,7 +40,7 @@ int main(int argc, char** argv) {
   loupe::app::add_reference_commands(app);
   const std::pair<const char*, std::vector<const char*>> groups[] = {
       {"The main job", {"run"}},
-      {"Operating and calibrating", {"gui", "calib", "trials", "register"}},
+      {"Operating and calibrating", {"gui", "calib", "trials", "register", "report"}},
       {"Looking at scenes, images and devices",
        {"session", "render", "view", "model-info", "raycast", "features", "bench", "stage", "camera"}},
       {"Setup", {"completion"}}};

@@ -245,6 +245,40 @@ std::vector<std::pair<std::string, int>> stage_steps_from_session(const SessionL
   return out;
 }
 
+RunReport run_report_of_session(const SessionLog& log, const std::string& title) {
+  RunReport report;
+  report.title = title;
+  std::vector<std::string> procedures;
+  for (const SessionRecord& r : log.records) {
+    const std::string& p = r.context.procedure;
+    if (!p.empty() && std::find(procedures.begin(), procedures.end(), p) == procedures.end()) procedures.push_back(p);
+  }
+  report.notes.push_back("Made from the session " + log.folder.string() + " (" + std::to_string(log.records.size()) +
+                         " records).");
+  if (!log.ended_cleanly) {
+    report.notes.push_back(std::string("The session ends without its end record: the process stopped mid-run") +
+                           (log.truncated_last_line ? " while it wrote its last line, which was dropped." : ".") +
+                           " Everything up to the last whole record is here.");
+  }
+  for (const std::string& procedure : procedures) {
+    const auto results = log.of_kind(record_kind::kResult, procedure);
+    const auto faults = log.of_kind(record_kind::kFault, procedure);
+    const bool success = !results.empty();
+    std::string reason;
+    if (!success && !faults.empty()) {
+      const nlohmann::json& payload = faults.back()->payload;
+      reason = payload.contains("reason") && payload["reason"].is_string() ? payload["reason"].get<std::string>()
+                                                                             : payload.dump();
+    } else if (!success) {
+      reason = "cut short: the session ends before the procedure finished";
+    }
+    RunReport one = run_report_from_session(log, procedure, success, reason, title);
+    report.procedures.push_back(one.procedures.front());
+    for (auto& plot : one.plots) report.plots.push_back(std::move(plot));
+  }
+  return report;
+}
+
 RunReport run_report_from_session(const SessionLog& log, const std::string& procedure, bool success,
                                   const std::string& reason, const std::string& title) {
   RunReport report;

@@ -82,6 +82,12 @@ std::vector<std::pair<std::string, int>> stage_steps_from_session(const SessionL
 RunReport run_report_from_session(const SessionLog& log, const std::string& procedure, bool success,
                                   const std::string& reason, const std::string& title);
 
+// The report of every procedure a session logged, in the order they first appear, as far as the
+// log goes: a procedure succeeded when it logged a result, failed with the reason of its last
+// fault, and otherwise was cut short (the process stopped mid-run: killed, crashed, power lost),
+// which the reason and a note say, as they say a last line cut by the crash.
+RunReport run_report_of_session(const SessionLog& log, const std::string& title);
+
 // The unit of an error name from its suffix ("dtheta_x_deg" -> "deg"), or "".
 std::string unit_of(const std::string& name);
 

@@ -25,11 +25,12 @@ void write_image_atomically(const std::filesystem::path& file, const cv::Mat& im
   }
   if (!ok) {
     std::filesystem::remove(tmp, ec);
-    throw Error(file.string() + ": cannot write image (unknown extension or unwritable folder)");
+    throw Error(file.string() + ": cannot write image (disk full, file too large, unwritable folder or unknown extension)");
   }
   std::filesystem::rename(tmp, file, ec);
   if (ec) {
-    std::filesystem::remove(tmp);
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
     throw Error(file.string() + ": cannot rename temporary file: " + ec.message());
   }
 }

@@ -181,13 +181,19 @@ void write_file_atomically(const std::filesystem::path& file, const std::string&
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(file.string() + ": cannot write (temporary file " + tmp.string() + ")");
     out << text;
-    out.flush();
-    if (!out) throw Error(file.string() + ": write failed");
+    out.close();
+    if (!out) {
+      // A full disk or a file-size limit: the old file stays as it was, and no partial copy is left.
+      std::error_code ignored;
+      std::filesystem::remove(tmp, ignored);
+      throw Error(file.string() + ": write failed (disk full or file too large?); the file is unchanged");
+    }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
   if (ec) {
-    std::filesystem::remove(tmp);
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
     throw Error(file.string() + ": cannot rename temporary file: " + ec.message());
   }
 }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -288,6 +289,51 @@ TEST(Session, AChildKilledMidRunLosesNothingItWasToldWasWritten) {
   for (std::size_t i = 1; i < log.records.size(); ++i) {
     EXPECT_EQ(log.records[i].payload["i"].get<std::uint64_t>(), i - 1);
   }
+}
+
+// A full disk (a file-size limit in a child, SIGXFSZ ignored as loupe's main() does): the record
+// that meets it fails with an error naming the log, the records before it stay, and the session
+// reads back (the cut record dropped and flagged).
+TEST(Session, AFullDiskFailsTheRecordThatMeetsItAndKeepsTheOthers) {
+  const fs::path dir = fresh_dir("full_disk");
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(pipe_fds[0]);
+    ::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{20000, 20000};  // bytes per file
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    std::string message = "no error";
+    try {
+      SessionOptions options;
+      options.sync_every_record = false;
+      Session session(dir, options);
+      const std::string filler(300, 'x');
+      for (int i = 0; i < 1000; ++i) session.log(record_kind::kMeasurement, {{"i", i}, {"filler", filler}});
+    } catch (const Error& e) {
+      message = e.what();
+    }
+    if (::write(pipe_fds[1], message.data(), message.size()) < 0) ::_exit(3);
+    ::_exit(0);
+  }
+  ::close(pipe_fds[1]);
+  std::string message;
+  char buffer[512];
+  for (ssize_t n; (n = ::read(pipe_fds[0], buffer, sizeof buffer)) > 0;) message.append(buffer, static_cast<std::size_t>(n));
+  ::close(pipe_fds[0]);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
+  EXPECT_NE(message.find("log.jsonl: cannot append record"), std::string::npos) << message;
+  EXPECT_NE(message.find("File too large"), std::string::npos) << message;
+
+  const SessionLog log = read_session(dir);
+  EXPECT_FALSE(log.ended_cleanly);  // the end record met the full disk too
+  EXPECT_GT(log.records.size(), 40u);
+  EXPECT_LT(log.records.size(), 80u);
+  EXPECT_LE(fs::file_size(dir / "log.jsonl"), 20000u);
 }
 
 }  // namespace

@@ -8,6 +8,9 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "core/error.h"
@@ -193,6 +196,45 @@ TEST_F(CalibrationSetFile, RefusesANonRigidPoseAndABadCameraMatrix) {
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("cameras[0].virtual.camera_matrix"));
   }
+}
+
+// A full disk while a calibration is saved over a good one (a file-size limit in a child, SIGXFSZ
+// ignored as loupe's main() does): the save fails saying so, and the file is the old one, whole,
+// with no partial copy beside it.
+TEST(CalibrationSet, AFullDiskLeavesTheOldFileWhole) {
+  const fs::path dir = fs::temp_directory_path() / ("loupe_calib_full_disk_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path file = dir / "calibration.yml";
+  CalibrationSet old_set = sample_set();
+  old_set.bench_name = "old";
+  save_calibration_set(old_set, file);
+  const std::string old_text = calibration_set_to_yaml(load_calibration_set(file));
+  CalibrationSet new_set = sample_set();
+  for (int i = 0; i < 40; ++i) new_set.camera_or_add("camera " + std::to_string(i)).intrinsics = new_set.cameras[0].intrinsics;
+  ASSERT_GT(calibration_set_to_yaml(new_set).size(), 2 * fs::file_size(file));
+
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::signal(SIGXFSZ, SIG_IGN);
+    const auto size = static_cast<rlim_t>(fs::file_size(file) + 100);
+    const rlimit limit{size, size};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    try {
+      save_calibration_set(new_set, file);
+    } catch (const Error& e) {
+      ::_exit(std::string(e.what()).find("the file is unchanged") != std::string::npos ? 0 : 2);
+    }
+    ::_exit(1);  // saved: the limit did not bite
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << "status " << status;
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(calibration_set_to_yaml(load_calibration_set(file)), old_text);
+  for (const auto& entry : fs::directory_iterator(dir)) EXPECT_EQ(entry.path(), file);
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -31,8 +32,12 @@ class FakeGvCamera {
     }
     return {};
   }
-  // serial: the device id is "Aravis-Fake-" + serial.
+  // serial: the device id is "Aravis-Fake-" + serial. One fake at a time can listen on
+  // 127.0.0.1 (GVCP's port): tests in other processes that want one wait for it (a file lock,
+  // held until this object goes), since ctest runs several test programs at once.
   explicit FakeGvCamera(const std::string& binary, const std::string& serial = "GV01") {
+    lock_fd_ = ::open("/tmp/loupe-fake-gv-camera.lock", O_CREAT | O_RDWR | O_CLOEXEC, 0666);
+    if (lock_fd_ >= 0) ::flock(lock_fd_, LOCK_EX);
     // posix_spawn, not fork: this process already runs Aravis's threads. The child's log goes to
     // /dev/null; it is not the test's output.
     posix_spawn_file_actions_t actions;
@@ -44,7 +49,10 @@ class FakeGvCamera {
     if (::posix_spawn(&pid_, binary.c_str(), &actions, nullptr, argv, environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&actions);
   }
-  ~FakeGvCamera() { kill(); }
+  ~FakeGvCamera() {
+    kill();
+    if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
+  }
   void kill() {
     if (pid_ <= 0) return;
     ::kill(pid_, SIGKILL);
@@ -57,6 +65,7 @@ class FakeGvCamera {
 
  private:
   pid_t pid_ = -1;
+  int lock_fd_ = -1;
 };
 
 }  // namespace loupe::testing
