@@ -31,6 +31,15 @@ if(LOUPE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# scripts/test.sh --tsan: the threaded parts under ThreadSanitizer (a data race fails the test).
+option(LOUPE_TSAN "Build with ThreadSanitizer" OFF)
+if(LOUPE_TSAN)
+  if(LOUPE_SANITIZE OR LOUPE_FUZZ)
+    message(FATAL_ERROR "LOUPE_TSAN cannot be combined with LOUPE_SANITIZE or LOUPE_FUZZ")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
 
 # Warnings are set per target (no global flags): see loupe_warnings().
 function(loupe_warnings target)

@@ -6,6 +6,11 @@
 # builds into build-sanitize/ with AddressSanitizer and UndefinedBehaviorSanitizer and runs the
 # tests that need no OpenGL context there (a leak, a bad access or undefined behaviour fails the
 # test that met it). Mesa's llvmpipe is left out: it is not ours and not built for ASan.
+#   ./scripts/test.sh --tsan [CTEST ARGS]
+# builds into build-tsan/ with ThreadSanitizer and runs the tests of the threaded parts: the SHOT
+# simulator's server threads and the serial stages, the device watchdog, the Aravis stream, the
+# workstation's worker (the window's procedures and wizards, headless) and the trials' jobs. A
+# data race fails the test that met it; races inside Debian's libraries are suppressed and listed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
@@ -27,6 +32,21 @@ if [[ ${1:-} == --sanitize ]]; then
   LSAN_OPTIONS=suppressions=$PWD/tests/lsan_suppressions.txt:print_suppressions=0 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir $build --output-on-failure --parallel "$jobs" --timeout 1800 -L "$label_regex" "$@"
+  exit
+fi
+if [[ ${1:-} == --tsan ]]; then
+  shift
+  ./scripts/bootstrap.sh
+  build=build-tsan
+  if [[ ! -f $build/build.ninja ]]; then
+    cmake -S . -B $build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DLOUPE_TSAN=ON -DLOUPE_BUILD_BENCH=OFF
+  fi
+  cmake --build $build --parallel "$jobs" --target loupe_hw_tests loupe_assembly_tests loupe_assembly_gl_tests
+  threaded='^(Shot|SerialStages|HardwareBench|DeviceWatchdog|HungCall|Motion|Aravis|MonteCarlo|Workstation|Peg002SerialFault)'
+  # llvmpipe on one thread: Mesa's own threads are not built for TSan.
+  LP_NUM_THREADS=0 TSAN_OPTIONS=suppressions=$PWD/tests/tsan_suppressions.txt:second_deadlock_stack=1 \
+    ctest --test-dir $build --output-on-failure --parallel "$jobs" --timeout 1800 -R "$threaded" "$@"
   exit
 fi
 ./scripts/bootstrap.sh

@@ -91,6 +91,12 @@ double Workstation::now_s() const {
 WorkstationState Workstation::state() const {
   std::lock_guard lock(mutex_);
   WorkstationState s = state_;
+  // The motion layer's fault never waits on a device call: one the watchdog latched shows even
+  // while the worker is stuck in the hung call. (motion_ is cleared under mutex_ before the bench
+  // goes.)
+  if (const hw::MotionLayer* m = motion_.load()) {
+    if (auto f = m->fault()) s.fault = std::move(f);
+  }
   if (s.procedure) {
     s.procedure->pending = gate_.pending();
     s.procedure->last_move = gate_.last_decided();
@@ -797,7 +803,10 @@ void Workstation::worker_main() {
   } catch (const std::exception& e) {
     LOUPE_LOG(kError, "workstation: closing the procedure: " << e.what());
   }
-  motion_ = nullptr;
+  {
+    std::lock_guard lock(mutex_);
+    motion_ = nullptr;
+  }
   wizard_.reset();
   virtual_wizard_.reset();
   replay_.reset();

@@ -1,6 +1,7 @@
 #include "hw/hardware_bench.h"
 
 #include <chrono>
+#include <cstdio>
 #include <thread>
 
 #include "core/error.h"
@@ -10,6 +11,7 @@
 #include "hw/shot_axis.h"
 #include "hw/shot_controller.h"
 #include "hw/simulated_bench.h"
+#include "hw/watched_devices.h"
 
 namespace loupe::hw {
 namespace {
@@ -40,6 +42,15 @@ std::unique_ptr<CameraDevice> open_camera(const HardwareCameraConfig& c) {
 HardwareBench::HardwareBench(const BenchConfig& config)
     : name_(config.name), stages_(stage_groups(config)) {
   const HardwareConfig& hw = *config.hardware;
+  watchdog_ = std::make_unique<DeviceWatchdog>([this](const std::string& device, double seconds) {
+    const auto busy = busy_with_.find(device);
+    char took[32];
+    std::snprintf(took, sizeof took, "%.1f", seconds);
+    motion_.stop_around_hung_call(device + " gave no answer within " + took + " s (the call is still in progress)",
+                                  busy == busy_with_.end() ? std::vector<std::string>{} : busy->second);
+  });
+  std::map<std::string, std::vector<std::string>> axes_of_port;
+  for (const auto& a : hw.axes) axes_of_port[a.port].push_back(a.name);
   for (const StageConfig& stage : config.stages) {
     for (const AxisConfig& axis : stage.axes) {
       const HardwareAxisConfig* device = nullptr;
@@ -62,12 +73,17 @@ HardwareBench::HardwareBench(const BenchConfig& config)
           axis.drive.kind == AxisKind::kTranslation
               ? ShotAxisConfig::translation(axis.drive.name, device->channel, device->pulses_per_unit_cfg)
               : ShotAxisConfig::rotation(axis.drive.name, device->channel, device->pulses_per_unit_cfg);
-      motion_.add_axis(std::make_shared<ShotAxis>(controller, shot), axis.limits);
+      // A move is two exchanges, each a write and a reply within the timeout.
+      const std::chrono::milliseconds limit(4 * device->timeout_ms + 1000);
+      auto watched = std::make_shared<WatchedAxis>(std::make_shared<ShotAxis>(controller, shot), *watchdog_, limit);
+      busy_with_[watched->device()] = axes_of_port[device->port];
+      motion_.add_axis(watched, axis.limits);
     }
   }
   for (const HardwareCameraConfig& c : hw.cameras) {
     try {
-      cameras_[c.name] = open_camera(c);
+      const std::chrono::milliseconds limit(static_cast<long long>(1000 * c.timeout_s) + 2000);
+      cameras_[c.name] = std::make_unique<WatchedCamera>(open_camera(c), c.name, *watchdog_, limit);
     } catch (const Error& e) {
       throw Error("camera '" + c.name + "' (" + c.driver + " " + c.device + "): " + e.what());
     }

@@ -1,12 +1,17 @@
 #pragma once
 // A bench of real devices, from a bench file's "hardware" section: SHOT stage controllers (one per
 // serial port, shared by its axes) and Aravis / OpenCV / image-sequence cameras. Every axis goes
-// through the motion layer with the limits of its stage in "stages".
+// through the motion layer with the limits of its stage in "stages". Every device call is watched
+// (hw/device_watchdog.h): one that hangs past its driver's timeout stops the other stages and
+// latches a fault naming the device.
 #include <map>
+#include <string>
+#include <vector>
 #include <memory>
 
 #include "hw/bench.h"
 #include "hw/bench_config.h"
+#include "hw/device_watchdog.h"
 
 namespace loupe::hw {
 
@@ -27,10 +32,14 @@ class HardwareBench : public Bench {
   // Sleeps on the wall clock, polling the axes (a fault latches in the motion layer).
   void wait(double seconds) override;
   double settle(double timeout_s = 60.0) override;
+  const DeviceWatchdog& watchdog() const { return *watchdog_; }
 
  private:
   std::string name_;
   MotionLayer motion_;
+  // What a hung call of each watched device keeps busy: the axes of its controller.
+  std::map<std::string, std::vector<std::string>> busy_with_;
+  std::unique_ptr<DeviceWatchdog> watchdog_;  // before the devices, which report to it
   std::map<std::string, std::shared_ptr<ShotController>> controllers_;  // by port
   std::map<std::string, std::unique_ptr<CameraDevice>> cameras_;
   std::vector<std::string> camera_order_;

@@ -1,6 +1,10 @@
 #include "hw/motion_layer.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <thread>
 #include <sstream>
 
 #include "core/log.h"
@@ -45,8 +49,19 @@ const AxisLimits& MotionLayer::limits(const std::string& name) const { return en
 AxisKind MotionLayer::kind(const std::string& name) const { return entry(name).axis->kind(); }
 
 std::optional<std::string> MotionLayer::fault() const {
-  const auto lock = hold();
+  std::lock_guard lock(fault_mutex_);
   return fault_;
+}
+
+std::string MotionLayer::latch(const std::string& fault) {
+  std::lock_guard lock(fault_mutex_);
+  if (!fault_) fault_ = fault;
+  return *fault_;
+}
+
+MotionLayer::~MotionLayer() {
+  // The stop threads own what they touch; waiting only keeps a test's process tidy.
+  for (int i = 0; i < 200 && stops_in_flight_->load() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
 }
 
 MotionLayer::Entry& MotionLayer::entry(const std::string& name) {
@@ -64,7 +79,7 @@ const MotionLayer::Entry& MotionLayer::entry(const std::string& name) const {
 }
 
 void MotionLayer::refuse_if_faulted(const std::string& what) const {
-  if (fault_) throw MotionRefused(what + " refused: fault latched (" + *fault_ + "); reset first");
+  if (const auto f = fault()) throw MotionRefused(what + " refused: fault latched (" + *f + "); reset first");
 }
 
 void MotionLayer::move_to(const std::string& name, double position) {
@@ -120,13 +135,70 @@ void MotionLayer::stop_all_now(const std::string& fault) {
       failures += std::string(failures.empty() ? "" : "; ") + e.what();
     }
   }
-  if (!fault_) fault_ = fault + (failures.empty() ? "" : " (stopping failed: " + failures + ")");
+  latch(fault + (failures.empty() ? "" : " (stopping failed: " + failures + ")"));
+}
+
+void MotionLayer::stop_without_lock(const std::string& fault, const std::vector<std::string>& skip) {
+  // Latched first: the hung call, when it returns, and every later command are refused.
+  latch(fault);
+  struct Pending {
+    std::mutex mutex;
+    std::condition_variable done;
+    int left = 0;
+    std::string failures;
+  };
+  auto pending = std::make_shared<Pending>();
+  std::vector<std::string> names;
+  for (const auto& name : order_) {  // the axes are fixed once set up: no lock needed to list them
+    if (std::find(skip.begin(), skip.end(), name) == skip.end()) names.push_back(name);
+  }
+  pending->left = static_cast<int>(names.size());
+  for (const auto& name : names) {
+    stops_in_flight_->fetch_add(1);
+    std::thread([axis = axes_.at(name).axis, name, pending, in_flight = stops_in_flight_] {
+      std::string failure;
+      try {
+        axis->emergency_stop();
+      } catch (const std::exception& e) {
+        failure = e.what();
+      }
+      {
+        std::lock_guard lock(pending->mutex);
+        if (!failure.empty()) pending->failures += (pending->failures.empty() ? "" : "; ") + failure;
+        --pending->left;
+      }
+      pending->done.notify_all();
+      in_flight->fetch_sub(1);
+    }).detach();
+  }
+  std::unique_lock lock(pending->mutex);
+  pending->done.wait_for(lock, std::chrono::seconds(1), [&] { return pending->left == 0; });
+  std::string details;
+  if (!skip.empty()) {
+    std::string list;
+    for (const auto& n : skip) list += (list.empty() ? "" : ", ") + n;
+    details += "not told: " + list;
+  }
+  if (pending->left > 0) details += std::string(details.empty() ? "" : "; ") + std::to_string(pending->left) + " axes did not confirm within 1 s";
+  if (!pending->failures.empty()) details += std::string(details.empty() ? "" : "; ") + "stopping failed: " + pending->failures;
+  if (details.empty()) return;
+  std::lock_guard fault_lock(fault_mutex_);
+  if (fault_ && *fault_ == fault) *fault_ += " (" + details + ")";
 }
 
 void MotionLayer::emergency_stop(const std::string& reason) {
-  const auto lock = hold();
-  stop_all_now("emergency stop: " + reason);
-  LOUPE_LOG(kWarn, "motion layer: " << *fault_);
+  std::unique_lock lock(mutex_, std::defer_lock);
+  if (lock.try_lock_for(std::chrono::milliseconds(200))) {
+    stop_all_now("emergency stop: " + reason);
+  } else {
+    stop_without_lock("emergency stop: " + reason + " (sent while a device call was in progress)", {});
+  }
+  LOUPE_LOG(kWarn, "motion layer: " << fault().value_or(""));
+}
+
+void MotionLayer::stop_around_hung_call(const std::string& reason, const std::vector<std::string>& hung_axes) {
+  stop_without_lock("watchdog: " + reason, hung_axes);
+  LOUPE_LOG(kError, "motion layer: " << fault().value_or(""));
 }
 
 void MotionLayer::report_fault(const std::string& reason) {
@@ -151,6 +223,7 @@ void MotionLayer::reset() {
     const AxisStatus s = axes_[name].axis->status();
     if (s.fault) throw MotionRefused("reset refused: axis '" + name + "' still reports a fault");
   }
+  std::lock_guard fault_lock(fault_mutex_);
   fault_.reset();
 }
 

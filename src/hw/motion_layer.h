@@ -8,6 +8,13 @@
 // the emergency stop while a worker steps a procedure); each holds the layer's lock for the
 // duration of its own device calls only. Whoever steps the axes directly (the simulated world
 // advancing its clock) holds the lock too, through hold().
+//
+// A device call that hangs holds the lock. So that it cannot hold up a stop, fault() never waits
+// for the lock, and emergency_stop() that cannot have it within 200 ms (as the watchdog's stop,
+// hw/device_watchdog.h) latches its fault at once and tells every other axis to stop without it,
+// each on a thread of its own, waiting at most a second for them; the call in progress can send
+// nothing after it returns, since the fault is latched.
+#include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -46,6 +53,7 @@ class MotionLayer {
     fault_ = std::move(other.fault_);
     return *this;
   }
+  ~MotionLayer();  // waits (briefly) for stop threads still at work
 
   // Throws loupe::Error for a duplicate name or bad limits.
   void add_axis(std::shared_ptr<Axis> axis, const AxisLimits& limits);
@@ -61,8 +69,13 @@ class MotionLayer {
   void set_speed(const std::string& axis, double speed);
   void stop(const std::string& axis);
 
-  // Stops every axis at once and latches a fault with the reason.
+  // Stops every axis at once and latches a fault with the reason; never waits on a device call
+  // in progress for more than 200 ms (see above).
   void emergency_stop(const std::string& reason);
+  // The watchdog's stop (hw/device_watchdog.h): a device call has hung past its limit. Latches
+  // `reason` and stops every axis but `hung_axes` (whose device is busy with the hung call)
+  // without the layer's lock.
+  void stop_around_hung_call(const std::string& reason, const std::vector<std::string>& hung_axes);
   // Stops every axis at once and latches a fault reported from outside the axes (a contact on
   // the simulated bench, say).
   void report_fault(const std::string& reason);
@@ -77,7 +90,7 @@ class MotionLayer {
 
   // The layer's lock, for code that touches the axes behind the layer's back (the simulated
   // world steps its stepper drives with it held). Recursive: the holder may call the layer.
-  std::unique_lock<std::recursive_mutex> hold() const { return std::unique_lock(mutex_); }
+  std::unique_lock<std::recursive_timed_mutex> hold() const { return std::unique_lock(mutex_); }
 
  private:
   struct Entry {
@@ -88,11 +101,17 @@ class MotionLayer {
   const Entry& entry(const std::string& name) const;
   void refuse_if_faulted(const std::string& what) const;
   void stop_all_now(const std::string& fault);
+  // Latches `fault` unless one is latched; returns the one that is.
+  std::string latch(const std::string& fault);
+  void stop_without_lock(const std::string& fault, const std::vector<std::string>& skip);
 
   std::map<std::string, Entry> axes_;
   std::vector<std::string> order_;
-  std::optional<std::string> fault_;
-  mutable std::recursive_mutex mutex_;
+  std::optional<std::string> fault_;  // guarded by fault_mutex_, never by mutex_ alone
+  mutable std::mutex fault_mutex_;
+  mutable std::recursive_timed_mutex mutex_;
+  // Stops sent without the lock still running (their threads hold the axes they stop).
+  std::shared_ptr<std::atomic<int>> stops_in_flight_ = std::make_shared<std::atomic<int>>(0);
 };
 
 // Parses "150um", "-0.2 mm", "0.5deg", "0.01rad" into mm or rad; throws loupe::Error otherwise.
