@@ -14,6 +14,9 @@ function(loupe_add_test_dir dir label)
   add_executable(${exe} ${sources})
   target_link_libraries(${exe} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(LOUPE_TSAN)
+    target_sources(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tsan_serial_opencv.cc)
+  endif()
   loupe_warnings(${exe})
   gtest_discover_tests(${exe}
     DISCOVERY_MODE PRE_TEST

@@ -25,8 +25,8 @@ void run_report(const ReportArgs& a) {
   const std::filesystem::path out = a.out.empty() ? a.session / "report" : a.out;
   assembly::write_run_report(out, report);
   std::cout << a.session.string() << ": " << log.records.size() << " records"
-            << (log.ended_cleanly ? "" : ", cut short (no end record") << (log.truncated_last_line ? ", last line dropped" : "")
-            << (log.ended_cleanly ? "" : ")") << "\n";
+            << (log.ended_cleanly ? "" : ", cut short (no end record")
+            << (log.truncated_last_line ? ", last line dropped" : "") << (log.ended_cleanly ? "" : ")") << "\n";
   for (const auto& p : report.procedures) {
     std::cout << "  " << p.procedure << ": " << (p.success ? "succeeded" : "did not succeed: " + p.reason) << "\n";
   }

@@ -262,7 +262,8 @@ void run(const RunArgs& a) {
   }
   if (a.procedure == "all") {
     // --bench is align000's; peg002 runs on paper 002's bench.
-    report.procedures.push_back(run_peg002(a, simulated_bench(a, default_asset_dir() / "benches" / "paper002.json"), report));
+    const auto peg_file = default_asset_dir() / "benches" / "paper002.json";
+    report.procedures.push_back(run_peg002(a, simulated_bench(a, peg_file), report));
   }
   assembly::write_run_report(a.out, report);
   std::cout << "report: " << (a.out / "report.html").string() << ", summary: " << (a.out / "summary.json").string()

@@ -827,6 +827,9 @@ void Workstation::open_bench() {
     bench_ = open_workstation_bench(bench_options, *context_);
     hw::Bench& b = bench_->bench();
     motion_ = &b.motion();
+    // Each feed's calibration is known before the window is told that the bench is ready.
+    std::map<std::string, OverlayCamera> overlay;
+    for (const auto& cam : b.camera_names()) overlay.emplace(cam, bench_->overlay_camera(cam));
     std::lock_guard lock(mutex_);
     state_.ready = true;
     state_.bench_name = b.name();
@@ -840,6 +843,8 @@ void Workstation::open_bench() {
       CameraFeedState f;
       f.camera = cam;
       f.sensor = b.camera(cam).sensor_size();
+      f.calibrated = overlay.at(cam).calibrated;
+      f.calibration_note = overlay.at(cam).note;
       feeds_[cam] = f;
       if (!windows_.count(cam)) windows_[cam] = ViewWindow::whole(f.sensor, options_.default_view);
     }
@@ -849,12 +854,6 @@ void Workstation::open_bench() {
     state_.ready = false;
     state_.error = e.what();
     return;
-  }
-  for (const auto& cam : state_.cameras) {
-    const OverlayCamera oc = bench_->overlay_camera(cam);
-    std::lock_guard lock(mutex_);
-    feeds_[cam].calibrated = oc.calibrated;
-    feeds_[cam].calibration_note = oc.note;
   }
   last_advance_s_ = now_s();
   publish_axes();

@@ -25,7 +25,8 @@ void write_image_atomically(const std::filesystem::path& file, const cv::Mat& im
   }
   if (!ok) {
     std::filesystem::remove(tmp, ec);
-    throw Error(file.string() + ": cannot write image (disk full, file too large, unwritable folder or unknown extension)");
+    throw Error(file.string() +
+                ": cannot write image (disk full, file too large, unwritable folder or unknown extension)");
   }
   std::filesystem::rename(tmp, file, ec);
   if (ec) {

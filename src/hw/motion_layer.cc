@@ -61,7 +61,9 @@ std::string MotionLayer::latch(const std::string& fault) {
 
 MotionLayer::~MotionLayer() {
   // The stop threads own what they touch; waiting only keeps a test's process tidy.
-  for (int i = 0; i < 200 && stops_in_flight_->load() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 200 && stops_in_flight_->load() > 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
 }
 
 MotionLayer::Entry& MotionLayer::entry(const std::string& name) {
@@ -174,21 +176,28 @@ void MotionLayer::stop_without_lock(const std::string& fault, const std::vector<
   std::unique_lock lock(pending->mutex);
   pending->done.wait_for(lock, std::chrono::seconds(1), [&] { return pending->left == 0; });
   std::string details;
+  auto add = [&](const std::string& what) { details += (details.empty() ? "" : "; ") + what; };
   if (!skip.empty()) {
     std::string list;
     for (const auto& n : skip) list += (list.empty() ? "" : ", ") + n;
-    details += "not told: " + list;
+    add("not told: " + list);
   }
-  if (pending->left > 0) details += std::string(details.empty() ? "" : "; ") + std::to_string(pending->left) + " axes did not confirm within 1 s";
-  if (!pending->failures.empty()) details += std::string(details.empty() ? "" : "; ") + "stopping failed: " + pending->failures;
+  if (pending->left > 0) add(std::to_string(pending->left) + " axes did not confirm within 1 s");
+  if (!pending->failures.empty()) add("stopping failed: " + pending->failures);
   if (details.empty()) return;
   std::lock_guard fault_lock(fault_mutex_);
   if (fault_ && *fault_ == fault) *fault_ += " (" + details + ")";
 }
 
 void MotionLayer::emergency_stop(const std::string& reason) {
+  // try_lock() in a loop rather than a timed mutex: ThreadSanitizer does not follow the
+  // clock-based lock a timed mutex uses, and would see every later unlock as a race.
   std::unique_lock lock(mutex_, std::defer_lock);
-  if (lock.try_lock_for(std::chrono::milliseconds(200))) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+  while (!lock.try_lock() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  if (lock.owns_lock()) {
     stop_all_now("emergency stop: " + reason);
   } else {
     stop_without_lock("emergency stop: " + reason + " (sent while a device call was in progress)", {});

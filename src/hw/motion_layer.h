@@ -90,7 +90,7 @@ class MotionLayer {
 
   // The layer's lock, for code that touches the axes behind the layer's back (the simulated
   // world steps its stepper drives with it held). Recursive: the holder may call the layer.
-  std::unique_lock<std::recursive_timed_mutex> hold() const { return std::unique_lock(mutex_); }
+  std::unique_lock<std::recursive_mutex> hold() const { return std::unique_lock(mutex_); }
 
  private:
   struct Entry {
@@ -109,7 +109,7 @@ class MotionLayer {
   std::vector<std::string> order_;
   std::optional<std::string> fault_;  // guarded by fault_mutex_, never by mutex_ alone
   mutable std::mutex fault_mutex_;
-  mutable std::recursive_timed_mutex mutex_;
+  mutable std::recursive_mutex mutex_;
   // Stops sent without the lock still running (their threads hold the axes they stop).
   std::shared_ptr<std::atomic<int>> stops_in_flight_ = std::make_shared<std::atomic<int>>(0);
 };

@@ -56,7 +56,9 @@ SerialStages::SerialStages(const std::vector<std::vector<std::shared_ptr<Stepper
     for (std::size_t first = 0; first < stage.size(); first += 2) {
       ShotSimulatorOptions so;
       const std::size_t n = std::min<std::size_t>(2, stage.size() - first);
-      for (std::size_t c = 0; c < n; ++c) so.drives[c] = std::make_shared<StepperChannel>(stage[first + c], drives_mutex);
+      for (std::size_t c = 0; c < n; ++c) {
+        so.drives[c] = std::make_shared<StepperChannel>(stage[first + c], drives_mutex);
+      }
       Link l;
       l.simulator = std::make_unique<ShotSimulator>(so);
       l.controller = std::make_shared<ShotController>(l.simulator->device_path(), controller_options);

@@ -139,15 +139,19 @@ TEST_F(HungCall, TheEmergencyStopStillStopsTheOtherAxesAndLatches) {
 }
 
 TEST_F(HungCall, TheWatchdogStopsAroundTheHungAxisAndNamesIt) {
+  std::atomic<bool> acted{false};
   DeviceWatchdog watchdog([&](const std::string& device, double) {
     motion_.stop_around_hung_call(device + " gave no answer", {"mx"});
+    acted = true;
   });
   WatchedAxis watched(axes_["mx"], watchdog, 200ms);
   axes_["mx"]->hang_next_move();
   std::thread call([&] { watched.move_to(1.0); });
   const auto start = Clock::now();
-  while (!motion_.fault() && seconds_since(start) < 5) std::this_thread::sleep_for(5ms);
+  // The fault latches first (so that nothing more is sent), then the other axes are told.
+  while (!motion_.fault() && seconds_since(start) < 5) std::this_thread::sleep_for(1ms);
   EXPECT_GT(seconds_since(start), 0.15);
+  while (!acted && seconds_since(start) < 5) std::this_thread::sleep_for(1ms);
   ASSERT_TRUE(motion_.fault());
   EXPECT_THAT(*motion_.fault(), HasSubstr("watchdog: stage axis 'mx' gave no answer (not told: mx)"));
   EXPECT_EQ(axes_["mx"]->emergency_stops, 0);  // busy with the hung call

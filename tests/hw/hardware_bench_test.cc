@@ -168,6 +168,11 @@ TEST_F(HardwareBenchTest, AHungCameraCallStopsTheStagesAndNamesTheCamera) {
   EXPECT_THAT(*bench->motion().fault(), HasSubstr("watchdog: camera 'CCD-3' gave no answer within"));
   EXPECT_GT(waited, 2.4);
   EXPECT_LT(waited, 4.0);
+  // Latched first, then the axes are told (each on a thread of its own, within a second).
+  const auto told = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  while (stages.busy() && std::chrono::steady_clock::now() < told) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   EXPECT_THAT(stages.received_commands(), Contains("L:E"));
   EXPECT_FALSE(stages.busy());
   EXPECT_LT(stages.positions_pulses()[0], 2000);

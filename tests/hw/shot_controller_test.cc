@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <mutex>
 #include <thread>
 
 #include "core/error.h"
@@ -400,18 +401,32 @@ TEST(ShotAxisTarget, StartsWhereTheControllerIsAndForgetsItsTargetOnAStop) {
 // A channel that fronts another model's mechanics (the simulated world's drives, over which the
 // hardware-in-the-loop bench runs): the simulator passes its moves and stops on and reports where
 // the drive is.
+// The simulator calls it on its server thread: every member is read and written under the lock.
 class RecordingDrive : public ShotChannelDrive {
+  template <typename F>
+  auto with_lock(F f) const {
+    std::lock_guard lock(mutex_);
+    return f();
+  }
+  mutable std::mutex mutex_;
+
  public:
-  void move_to(std::int64_t pulses) override { moves.push_back(pulses), target = pulses; }
-  void stop() override { stops.push_back("stop"), target = position_now; }
-  void emergency_stop() override { stops.push_back("emergency"), target = position_now; }
-  std::int64_t position() const override { return position_now; }
-  bool moving() const override { return target != position_now; }
-  bool at_limit() const override { return limit; }
-  std::vector<std::int64_t> moves;
-  std::vector<std::string> stops;
-  std::int64_t position_now = 40, target = 40;
-  bool limit = false;
+  void move_to(std::int64_t pulses) override { with_lock([&] { moves_.push_back(pulses), target_ = pulses; }); }
+  void stop() override { with_lock([&] { stops_.push_back("stop"), target_ = position_; }); }
+  void emergency_stop() override { with_lock([&] { stops_.push_back("emergency"), target_ = position_; }); }
+  std::int64_t position() const override { return with_lock([&] { return position_; }); }
+  bool moving() const override { return with_lock([&] { return target_ != position_; }); }
+  bool at_limit() const override { return with_lock([&] { return limit_; }); }
+  std::vector<std::int64_t> moves() const { return with_lock([&] { return moves_; }); }
+  std::vector<std::string> stops() const { return with_lock([&] { return stops_; }); }
+  void arrive_at(std::int64_t p) { with_lock([&] { position_ = p; }); }
+  void set_limit(bool on) { with_lock([&] { limit_ = on; }); }
+
+ private:
+  std::vector<std::int64_t> moves_;
+  std::vector<std::string> stops_;
+  std::int64_t position_ = 40, target_ = 40;
+  bool limit_ = false;
 };
 
 TEST(ShotChannelDrives, MovesStopsAndStatusGoThroughTheDrive) {
@@ -422,26 +437,26 @@ TEST(ShotChannelDrives, MovesStopsAndStatusGoThroughTheDrive) {
   ShotController controller(sim.device_path(), test_controller_options());
   EXPECT_EQ(controller.status().positions_pulses, (Pulses{0, 40}));
   controller.move_absolute(2, 1000);
-  EXPECT_THAT(drive->moves, ElementsAre(1000));
+  EXPECT_THAT(drive->moves(), ElementsAre(1000));
   EXPECT_TRUE(controller.busy());
   sim.advance_time(10s);  // the simulator's clock does not move a channel with a drive
   EXPECT_EQ(controller.status().positions_pulses, (Pulses{0, 40}));
-  drive->position_now = 1000;
+  drive->arrive_at(1000);
   EXPECT_FALSE(controller.busy());
   EXPECT_EQ(controller.status().positions_pulses, (Pulses{0, 1000}));
   controller.move_relative(2, -250);
-  EXPECT_THAT(drive->moves, ElementsAre(1000, 750));
+  EXPECT_THAT(drive->moves(), ElementsAre(1000, 750));
   controller.stop(shot::Channel::kAxis2);
   controller.emergency_stop();
-  EXPECT_THAT(drive->stops, ElementsAre("stop", "emergency"));
-  drive->limit = true;
+  EXPECT_THAT(drive->stops(), ElementsAre("stop", "emergency"));
+  drive->set_limit(true);
   EXPECT_EQ(controller.status().limits, shot::Limits::kAxis2);
   // Homing drives the channel to the mechanical origin; the logical origin follows on arrival.
   controller.set_logical_origin(shot::Channel::kAxis2);
   EXPECT_EQ(controller.status().positions_pulses[1], 0);
   controller.home(shot::Channel::kAxis2);
-  EXPECT_EQ(drive->moves.back(), 0);
-  drive->position_now = 0;
+  EXPECT_EQ(drive->moves().back(), 0);
+  drive->arrive_at(0);
   EXPECT_EQ(controller.status().positions_pulses[1], 0);
 }
 
