@@ -1,5 +1,6 @@
 #include "hw/serial_stages.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"

@@ -17,7 +17,6 @@
 #include <vector>
 
 #include "hw/axis.h"
-#include "hw/bench_config.h"
 #include "hw/shot_simulator.h"
 #include "hw/stepper_axis.h"
 

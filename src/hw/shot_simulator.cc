@@ -102,7 +102,7 @@ struct ShotSimulator::State {
   bool fault_always = false;
   std::string fault_prefix;  // only commands starting with it are hit
   std::vector<std::string> received;
-  bool hang_up_after_reply = false;  // kHangUp struck: cut the line once the command is done
+  bool cut_line_after_command = false;  // kHangUp struck: cut the line once the command is done
   Clock::time_point last_update = Clock::now();
 
   ~State() {
@@ -358,7 +358,7 @@ struct ShotSimulator::State {
       reply = refuse();
     }
     switch (f) {
-      case ShotFault::kHangUp: hang_up_after_reply = true; return std::nullopt;
+      case ShotFault::kHangUp: cut_line_after_command = true; return std::nullopt;
       case ShotFault::kGarble: return garbled(reply);
       case ShotFault::kTruncate: return reply.substr(0, reply.size() / 2);
       case ShotFault::kSilent: return std::nullopt;
@@ -412,7 +412,7 @@ struct ShotSimulator::State {
         input.erase(0, lf + 1);
         if (!line.empty() && line.back() == '\r') line.pop_back();
         if (const auto reply = respond(line)) send(*reply);
-        if (hang_up_after_reply) {
+        if (cut_line_after_command) {
           hang_up();
           return;
         }

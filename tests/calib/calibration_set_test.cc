@@ -211,7 +211,8 @@ TEST(CalibrationSet, AFullDiskLeavesTheOldFileWhole) {
   save_calibration_set(old_set, file);
   const std::string old_text = calibration_set_to_yaml(load_calibration_set(file));
   CalibrationSet new_set = sample_set();
-  for (int i = 0; i < 40; ++i) new_set.camera_or_add("camera " + std::to_string(i)).intrinsics = new_set.cameras[0].intrinsics;
+  const auto intrinsics = new_set.cameras[0].intrinsics;  // a copy: camera_or_add may move the cameras
+  for (int i = 0; i < 40; ++i) new_set.camera_or_add("camera " + std::to_string(i)).intrinsics = intrinsics;
   ASSERT_GT(calibration_set_to_yaml(new_set).size(), 2 * fs::file_size(file));
 
   const pid_t child = ::fork();
