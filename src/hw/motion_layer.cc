@@ -53,10 +53,9 @@ std::optional<std::string> MotionLayer::fault() const {
   return fault_;
 }
 
-std::string MotionLayer::latch(const std::string& fault) {
+void MotionLayer::latch(const std::string& fault) {
   std::lock_guard lock(fault_mutex_);
   if (!fault_) fault_ = fault;
-  return *fault_;
 }
 
 MotionLayer::~MotionLayer() {

@@ -101,8 +101,8 @@ class MotionLayer {
   const Entry& entry(const std::string& name) const;
   void refuse_if_faulted(const std::string& what) const;
   void stop_all_now(const std::string& fault);
-  // Latches `fault` unless one is latched; returns the one that is.
-  std::string latch(const std::string& fault);
+  // Latches `fault` unless one is latched already (the first fault is the one reported).
+  void latch(const std::string& fault);
   void stop_without_lock(const std::string& fault, const std::vector<std::string>& skip);
 
   std::map<std::string, Entry> axes_;
