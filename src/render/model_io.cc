@@ -16,7 +16,6 @@
 #include <fstream>
 #include <initializer_list>
 #include <iterator>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,6 +23,7 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "core/units.h"
+#include "render/ply_check.h"
 
 namespace loupe {
 namespace {
@@ -491,44 +491,6 @@ std::optional<Eigen::Vector3f> material_color(const aiScene& scene, unsigned ind
   return std::nullopt;
 }
 
-// Assimp 5.2's PLY reader never returns on a header without its end_header line (a file cut
-// short, say), and allocates for an element count before it reads a value: a header without
-// end_header is refused here, and so is an element count beyond the bytes that follow the header
-// (an entry takes at least one byte, in text or binary), for which it would ask for gigabytes.
-// The limit on the header only bounds the search in a large binary file that has none; real
-// headers are a few dozen lines.
-void check_ply_header(const std::filesystem::path& file) {
-  constexpr std::size_t kMaxHeaderBytes = 1 << 20;
-  std::ifstream in(file, std::ios::binary);
-  std::string line;
-  std::size_t header_bytes = 0;
-  bool first = true;
-  std::vector<std::pair<std::string, unsigned long long>> elements;
-  while (header_bytes < kMaxHeaderBytes && std::getline(in, line)) {
-    header_bytes += line.size() + 1;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (first && line != "ply") throw Error("not a PLY file (the first line is not \"ply\")");
-    first = false;
-    std::istringstream words(line);
-    std::string keyword, name;
-    unsigned long long count = 0;
-    if (words >> keyword && keyword == "element" && words >> name >> count) elements.emplace_back(name, count);
-    if (line == "end_header") {
-      std::error_code ec;
-      const auto size = std::filesystem::file_size(file, ec);
-      const unsigned long long body = ec || size < header_bytes ? 0 : size - header_bytes;
-      for (const auto& [element, entries] : elements) {
-        if (entries > body) {
-          throw Error("PLY element '" + element + "' claims " + std::to_string(entries) + " entries in a body of " +
-                      std::to_string(body) + " bytes");
-        }
-      }
-      return;
-    }
-  }
-  throw Error("PLY header without end_header (a truncated or damaged file)");
-}
-
 // Assimp 5.2's ASCII STL reader leaks the mesh it was building when it gives up on a file (a
 // facet of four vertices, a word where a number belongs): an ASCII STL is checked against the
 // grammar here first, so that Assimp only reads files it reads to the end.
@@ -650,7 +612,7 @@ void check_faces_and_set_primitive_types(const aiScene& scene_in) {
 void load_with_assimp(const std::filesystem::path& file, const ModelLoadOptions& options,
                       Model& model) {
   const std::string ext = lowercase(file.extension().string());
-  if (ext == ".ply") check_ply_header(file);
+  if (ext == ".ply") check_ply_file(file);
   if (ext == ".stl") check_ascii_stl(file);
   Assimp::Importer importer;
   // Points and lines carry no surface: drop them instead of making empty parts.

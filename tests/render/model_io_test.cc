@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -13,6 +15,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.h"
@@ -708,7 +711,99 @@ TEST_F(ModelIoTest, PlyFaceWithoutVerticesIsRefusedNotAborted) {
               "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
               "property float z\nelement face 2\nproperty list uchar int vertex_indices\n"
               "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n0\n");
-  EXPECT_THAT(expect_error(path("empty_face.ply")), HasSubstr("face 1 has no vertices"));
+  EXPECT_THAT(expect_error(path("empty_face.ply")), HasSubstr("element 'face' entry 1: list 'vertex_indices' is empty"));
+}
+
+// The cube as binary PLY, in either byte order, with a colour per vertex as exporters write it.
+std::string binary_ply_cube(float size, bool little_endian) {
+  std::string out = std::string("ply\nformat ") + (little_endian ? "binary_little_endian" : "binary_big_endian") +
+                    " 1.0\ncomment made by a test\nelement vertex 8\nproperty float x\nproperty float y\n"
+                    "property float z\nproperty uchar red\nelement face 6\nproperty list uchar uint "
+                    "vertex_indices\nend_header\n";
+  const auto put = [&](const void* data, std::size_t n) {
+    std::string bytes(static_cast<const char*>(data), n);
+    if (!little_endian) std::reverse(bytes.begin(), bytes.end());
+    out += bytes;
+  };
+  for (const auto& v : cube_corners(size)) {
+    for (int k = 0; k < 3; ++k) put(&v[k], 4);
+    out += '\x80';
+  }
+  for (const auto& q : kCubeQuads) {
+    out += '\x04';
+    for (int k = 0; k < 4; ++k) {
+      const std::uint32_t index = q[k];
+      put(&index, 4);
+    }
+  }
+  return out;
+}
+
+TEST_F(ModelIoTest, BinaryPlyLoadsInEitherByteOrder) {
+  write_bytes(path("little.ply"), binary_ply_cube(3.0f, true));
+  expect_cube(load_model(path("little.ply")), 3.0, "binary little-endian ply");
+  write_bytes(path("big.ply"), binary_ply_cube(3.0f, false));
+  expect_cube(load_model(path("big.ply")), 3.0, "binary big-endian ply");
+}
+
+// The PLY checker (render/ply_check.h) reads header and body as the format defines them, so
+// that Assimp only reads files it can read to the end.
+TEST_F(ModelIoTest, PlyNotAsTheFormatDefinesIsRefusedBeforeAssimpReadsIt) {
+  const std::string cube = binary_ply_cube(1.0f, true);
+  const std::size_t body = cube.find("end_header\n") + 11;
+  const auto refused = [&](const std::string& name, const std::string& bytes) {
+    write_bytes(path(name), bytes);
+    return expect_error(path(name));
+  };
+  // A whole element declared twice: Assimp sized its faces from the first and wrote the second's
+  // past them (libFuzzer found the heap corrupted after such a file).
+  std::string twice = cube;
+  twice.insert(body - 11, "element face 6\nproperty list uchar uint vertex_indices\n");
+  twice += cube.substr(body + 8 * 13);
+  EXPECT_THAT(refused("twice.ply", twice), HasSubstr("line 11: element 'face' declared twice"));
+  EXPECT_THAT(refused("type.ply", std::string(cube).replace(cube.find("float y"), 7, "folat y")),
+              HasSubstr("line 6: unknown type 'folat'"));
+  EXPECT_THAT(refused("keyword.ply", std::string(cube).replace(cube.find("property uchar"), 8, "propertH")),
+              HasSubstr("line 8: unknown keyword 'propertH'"));
+  EXPECT_THAT(refused("float_count.ply", std::string(cube).replace(cube.find("list uchar"), 10, "list float")),
+              HasSubstr("count type 'float' is not an integer type"));
+  EXPECT_THAT(refused("version.ply", std::string(cube).replace(cube.find("1.0"), 3, "2.0")),
+              HasSubstr("version '2.0'"));
+  EXPECT_THAT(refused("cut.ply", cube.substr(0, cube.size() - 3)),
+              HasSubstr("element 'face' entry 5: the file ends in 'vertex_indices'"));
+  std::string long_list = cube;
+  long_list[body + 8 * 13] = '\xff';  // the first face claims 255 indices
+  EXPECT_THAT(refused("long_list.ply", long_list), HasSubstr("element 'face' entry 0: the file ends"));
+  EXPECT_THAT(refused("ascii_words.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                      "0 0 0\n1 0 0 7\n0 1 0\n3 0 1 2\n"),
+              HasSubstr("element 'vertex' entry 1: 1 words after its last property"));
+  EXPECT_THAT(refused("ascii_range.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                      "0 0 0\n1 0 0\n0 1 0\n300 0 1 2\n"),
+              HasSubstr("'300' is not a value of vertex_indices's integer type"));
+  EXPECT_THAT(refused("ascii_short.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                      "0 0 0\n1 0 0\n0 1 0\n"),
+              HasSubstr("element 'face' entry 0: the file ends (1 declared)"));
+}
+
+// Real scans, as labs get them: OpenCV's sample PLY files (opencv-doc), ASCII from VCGLIB and
+// zipper, with normals, confidence and intensity per vertex.
+TEST_F(ModelIoTest, OpenCvSamplePlyFilesLoad) {
+  const std::filesystem::path examples = "/usr/share/doc/opencv-doc/examples";
+  const std::vector<std::pair<std::string, std::size_t>> files = {
+      {"viz/data/bunny.ply", 3851}, {"surface_matching/data/parasaurolophus_6700.ply", 9140}};
+  if (!std::filesystem::exists(examples / files[0].first)) GTEST_SKIP() << "opencv-doc is not installed";
+  for (const auto& [file, faces] : files) {
+    SCOPED_TRACE(file);
+    const Model model = load_model(examples / file);
+    EXPECT_GT(model.triangle_count(), faces * 9 / 10);
+    EXPECT_LE(model.triangle_count(), faces);
+  }
 }
 
 TEST_F(ModelIoTest, FacesOfNoAreaJoinTheFirstSmoothingGroup) {
