@@ -45,10 +45,8 @@ if [[ ${1:-} == --tsan ]]; then
   cmake --build $build --parallel "$jobs" --target loupe_hw_tests loupe_assembly_tests loupe_assembly_gl_tests
   threaded='^(Shot|SerialStages|HardwareBench|DeviceWatchdog|HungCall|Motion|Aravis|MonteCarlo|Workstation|EveryFault/Peg002SerialFault)'
   # Left out: tests that bound wall-clock time (an error within a timeout, a rendered view within
-  # a minute), which TSan's 5-15x slowdown breaks (they run in the normal suite); and one open
-  # finding (docs/reliability.md: the fake camera's frame after an exposure change is all black
-  # under TSan).
-  timed='(AravisGigEFakeCamera|NoFrameWithinTheTimeout|EveryFaultOnEveryKindOfReply|ACameraVanishingMidStream|WorkstationOnPeg002Bench|WorkstationWizard|GrabsMono8)'
+  # a minute), which TSan's 5-15x slowdown breaks (they run in the normal suite).
+  timed='(AravisGigEFakeCamera|NoFrameWithinTheTimeout|EveryFaultOnEveryKindOfReply|ACameraVanishingMidStream|WorkstationOnPeg002Bench|WorkstationWizard)'
   # llvmpipe on one thread (Mesa's threads are not built for TSan); OpenCV's loops are serial in
   # these test programs (tests/tsan_serial_opencv.cc).
   LP_NUM_THREADS=0 TSAN_OPTIONS=suppressions=$PWD/tests/tsan_suppressions.txt:second_deadlock_stack=1 \

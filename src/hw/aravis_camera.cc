@@ -59,6 +59,7 @@ struct AravisCamera::Impl {
   bool timed_out = false;  // the last grab got nothing: the device may be gone
   PixelFormat format = PixelFormat::kMono8;
   std::uint64_t incomplete = 0;
+  std::uint64_t dropped = 0;  // filled before a grab() asked, and handed back unread
   bool have_last_id = false;
   std::uint64_t last_raw_id = 0, last_id = 0;
 
@@ -110,6 +111,17 @@ struct AravisCamera::Impl {
     check(err, "cannot start acquisition");
     acquiring = true;
     timed_out = false;
+  }
+
+  // The buffers filled before this grab() hold frames exposed before it (before a stage settled or
+  // a setting changed, say): they go back to the stream, so that grab() returns the next frame,
+  // as CameraDevice promises. Their ids still count, so the unwrapped ids stay the device's.
+  void drop_filled_buffers() {
+    while (ArvBuffer* buffer = arv_stream_try_pop_buffer(stream)) {
+      if (arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS) unwrap(arv_buffer_get_frame_id(buffer));
+      ++dropped;
+      arv_stream_push_buffer(stream, buffer);
+    }
   }
 
   std::uint64_t unwrap(std::uint64_t raw) {
@@ -272,6 +284,7 @@ Frame AravisCamera::grab() {
   Impl& m = *impl_;
   if (m.control_lost.load()) throw Error(m.label + ": control of the camera was lost");
   m.start();
+  m.drop_filled_buffers();
   const auto deadline = Clock::now() + std::chrono::duration<double>(m.options.timeout_s);
   while (true) {
     const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now()).count();
@@ -428,5 +441,7 @@ void AravisCamera::start_acquisition() { impl_->start(); }
 void AravisCamera::stop_acquisition() { impl_->stop(); }
 bool AravisCamera::acquiring() const { return impl_->acquiring; }
 std::uint64_t AravisCamera::incomplete_frames() const { return impl_->incomplete; }
+
+std::uint64_t AravisCamera::dropped_frames() const { return impl_->dropped; }
 
 }  // namespace loupe::hw

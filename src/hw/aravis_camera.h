@@ -1,8 +1,11 @@
 #pragma once
 // GenICam cameras (GigE Vision, USB3 Vision, Aravis's in-process fake camera) through Aravis 0.8.
 // Frames are acquired continuously into a pool of buffers that the stream thread fills; grab()
-// copies the oldest filled buffer into a cv::Mat and hands the buffer back to the stream at once,
-// so a slow consumer drops frames (visible as gaps in frame_id) instead of stalling the camera.
+// hands back the buffers filled before it was called (frames exposed before a stage settled or a
+// setting changed), waits for the next one, copies it into a cv::Mat and hands it back too. So a
+// grab never returns a frame older than the call, and a slow consumer drops frames (gaps in
+// frame_id) instead of stalling the camera. The next frame's exposure may have begun before the
+// call, as on any camera that streams.
 // Use one camera from one thread at a time. Aravis's types stay inside the .cc: this header needs
 // neither glib nor Aravis.
 #include <memory>
@@ -72,6 +75,8 @@ class AravisCamera : public CameraDevice {
   bool acquiring() const;
   // Frames skipped because a buffer arrived incomplete (lost packets, timeouts inside a frame).
   std::uint64_t incomplete_frames() const;
+  // Frames filled before a grab() asked for one, handed back unread.
+  std::uint64_t dropped_frames() const;
 
  private:
   struct Impl;

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <thread>
 
 #include "core/error.h"
 #include "hw/aravis_camera.h"
@@ -67,13 +68,33 @@ TEST(AravisFakeCamera, GrabsMono8WithIncreasingIdsAndTimestamps) {
     previous = f;
   }
   EXPECT_TRUE(camera->acquiring());
-  // The fake camera draws a pattern whose brightness follows the exposure: the copy is not an
-  // empty buffer.
+  // The fake camera draws a pattern whose brightness follows the exposure (all black at 100 us):
+  // the copy is not an empty buffer. The frame being filled as the exposure changed may have been
+  // exposed before it (one frame in flight, as on a real camera); the one after cannot.
   camera->set_exposure_us(5000);
+  camera->grab();
   previous = camera->grab();
   double lo = 0, hi = 0;
   cv::minMaxLoc(previous.image, &lo, &hi);
   EXPECT_LT(lo, hi);
+}
+
+// A procedure grabs after a stage has settled: a frame the stream filled before that, while the
+// stage moved, must not come back. (Before, grab() returned the oldest of the buffers filled
+// meanwhile, up to n_buffers frames old.)
+TEST(AravisFakeCamera, AGrabReturnsAFrameTakenAfterTheCallNotAnOlderBufferedOne) {
+  auto camera = small_fake();
+  const Frame before = camera->grab();
+  // At 500 frames a second the stream fills its 8 buffers many times over while nobody grabs.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const auto asked = Clock::now();
+  const Frame after = camera->grab();
+  EXPECT_LT(seconds_since(asked), 0.5);
+  EXPECT_GT(after.frame_id, before.frame_id + 8) << "a buffered frame from before the call came back";
+  EXPECT_GE(camera->dropped_frames(), 7u);
+  // A consumer that keeps up drops nothing: consecutive grabs get consecutive frames.
+  const Frame next = camera->grab();
+  EXPECT_GT(next.frame_id, after.frame_id);
 }
 
 TEST(AravisFakeCamera, GrabsMono16) {
