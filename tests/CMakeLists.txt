@@ -18,9 +18,24 @@ function(loupe_add_test_dir dir label)
     target_sources(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tsan_serial_opencv.cc)
   endif()
   loupe_warnings(${exe})
+  # A suite whose SetUpTestSuite does costly work for all its tests (a Jacobian calibration) runs
+  # as one ctest entry, in one process, so that the work is done once: LOUPE_WHOLE_SUITES_<exe>.
+  set(whole ${LOUPE_WHOLE_SUITES_${exe}})
+  set(filter "")
+  if(whole)
+    list(TRANSFORM whole APPEND ".*" OUTPUT_VARIABLE patterns)
+    list(JOIN patterns ":" filter)
+    set(filter "-${filter}")
+    foreach(suite IN LISTS whole)
+      add_test(NAME ${suite}.WholeSuite COMMAND ${exe} --gtest_filter=${suite}.*)
+      set_tests_properties(${suite}.WholeSuite PROPERTIES LABELS "${label}"
+        ENVIRONMENT "LOUPE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    endforeach()
+  endif()
   gtest_discover_tests(${exe}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
+    TEST_FILTER "${filter}"
     PROPERTIES
       LABELS "${label}"
       ENVIRONMENT "LOUPE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
@@ -36,6 +51,8 @@ loupe_add_test_dir(calib/gl gl loupe_calib loupe_hw)
 loupe_add_test_dir(tracking tracking loupe_tracking)
 loupe_add_test_dir(tracking/gl gl loupe_tracking loupe_hw)
 loupe_add_test_dir(assembly assembly loupe_assembly)
+# Paper 000's procedure tests share one Jacobian calibration (about 60 s).
+set(LOUPE_WHOLE_SUITES_loupe_assembly_gl_tests Align000OnTheBench)
 loupe_add_test_dir(assembly/gl gl loupe_assembly)
 loupe_add_test_dir(tools tools loupe_render)
 # The model generator's builders, checked in memory (tools/make_models).
