@@ -341,6 +341,11 @@ void save_calibration_set(const CalibrationSet& set, const std::filesystem::path
 namespace {
 
 CalibrationSet read_calibration_set(const std::string& yaml, const std::string& name) {
+  try {
+    check_single_yaml_document(yaml);
+  } catch (const std::runtime_error& e) {
+    throw Error(name + ": not a readable OpenCV YAML file: " + e.what());
+  }
   cv::FileStorage fs;
   fs.open(yaml, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   if (!fs.isOpened()) throw Error(name + ": not a readable OpenCV YAML file");

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <ctime>
 #include <fstream>
+#include <iterator>
 #include <opencv2/core/persistence.hpp>
 #include <sstream>
 #include <system_error>
@@ -92,6 +93,7 @@ class FileStorageSource final : public Source {
  public:
   explicit FileStorageSource(const std::string& file) : file_(file) {
     try {
+      check_yaml_text();
       if (!fs_.open(file_, cv::FileStorage::READ)) throw Error(file_ + ": cannot open as OpenCV FileStorage YAML");
     } catch (const Error&) {
       throw;
@@ -165,6 +167,19 @@ class FileStorageSource final : public Source {
       values.push_back(static_cast<double>(*it));
     }
     return matrix_from(*this, key, static_cast<int>(n["rows"]), static_cast<int>(n["cols"]), values);
+  }
+
+  // YAML (not XML or JSON) goes through the single-document check before OpenCV's parser, which
+  // can spin for ever on some malformed files.
+  void check_yaml_text() const {
+    std::ifstream in(file_, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.compare(0, 5, "%YAML") != 0) return;
+    try {
+      check_single_yaml_document(text);
+    } catch (const std::runtime_error& e) {
+      throw Error(file_ + ": not a valid OpenCV FileStorage file: " + e.what());
+    }
   }
 
   std::string file_;

@@ -183,6 +183,24 @@ TEST_F(CalibrationSetFile, ValidationNamesTheFileAndTheKey) {
   }
 }
 
+// OpenCV 4.6's YAML parser spun for ever on this 22-byte file (libFuzzer, tests/fuzz/): after
+// the first document it looks for another, and a '-' that does not begin "---" is never consumed.
+// The file is refused before the parser sees it, and so is every other way to a second document.
+TEST_F(CalibrationSetFile, ASecondYamlDocumentIsRefusedBeforeOpenCvsParserSpinsOnIt) {
+  EXPECT_THAT(load_error("%YAML:1.\n---L:2\n:en-\n:"), HasSubstr("line 2: content on the document marker's line"));
+  const std::string good = calibration_set_to_yaml(sample_set());
+  ASSERT_EQ(good.compare(0, 14, "%YAML:1.0\n---\n"), 0) << good.substr(0, 40);
+  EXPECT_THAT(load_error(good + "---\nmore: 1\n"), HasSubstr("a second document"));
+  EXPECT_THAT(load_error(good + "...\n-\n"), HasSubstr("a document end marker"));
+  EXPECT_THAT(load_error("%YAML:1.0\n---\n  format_version: 1\n-\n"),
+              HasSubstr("line 3: expected keys (key: value) at the top level"));
+  EXPECT_THAT(load_error("%YAML:1.0\n---\n{format_version: 1}\n-\n"), HasSubstr("line 3: expected keys"));
+  EXPECT_THAT(load_error(edited("bench_name: ", std::string("bench_name: a\0b ", 15))), HasSubstr("a control character"));
+  // What FileStorage writes, comments and blank lines are read as before.
+  EXPECT_NO_THROW(calibration_set_from_yaml("%YAML:1.0\n# made by hand\n" + good.substr(10) + "\n# the end\n",
+                                            "commented.yml"));
+}
+
 TEST_F(CalibrationSetFile, RefusesANonRigidPoseAndABadCameraMatrix) {
   CalibrationSet s = sample_set();
   s.cameras[0].virtual_camera->cam_from_world.matrix()(0, 0) = 2.0;
