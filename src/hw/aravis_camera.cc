@@ -115,9 +115,12 @@ struct AravisCamera::Impl {
 
   // The buffers filled before this grab() hold frames exposed before it (before a stage settled or
   // a setting changed, say): they go back to the stream, so that grab() returns the next frame,
-  // as CameraDevice promises. Their ids still count, so the unwrapped ids stay the device's.
+  // as CameraDevice promises. Their ids still count, so the unwrapped ids stay the device's. At
+  // most the pool's worth: a buffer handed back may be filled again while this runs.
   void drop_filled_buffers() {
-    while (ArvBuffer* buffer = arv_stream_try_pop_buffer(stream)) {
+    for (int k = 0; k < options.n_buffers; ++k) {
+      ArvBuffer* buffer = arv_stream_try_pop_buffer(stream);
+      if (buffer == nullptr) break;
       if (arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS) unwrap(arv_buffer_get_frame_id(buffer));
       ++dropped;
       arv_stream_push_buffer(stream, buffer);
