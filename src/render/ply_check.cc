@@ -80,6 +80,18 @@ bool is_whole_number(std::string_view word) {
   return true;
 }
 
+// Element and property names as every exporter writes them (vertex, face, vertex_indices, nx):
+// Assimp read a name that began with a long run of digits ("element 999...9vertex 4") as a
+// count, and asked for 100 GB.
+bool is_name(std::string_view word) {
+  const auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
+  if (word.empty() || !letter(word[0])) return false;
+  for (char c : word) {
+    if (!letter(c) && !(c >= '0' && c <= '9') && c != '-' && c != '.') return false;
+  }
+  return true;
+}
+
 class PlyChecker {
  public:
   explicit PlyChecker(std::string bytes) : bytes_(std::move(bytes)) {}
@@ -157,6 +169,7 @@ class PlyChecker {
     close_element(number);
     // Assimp sizes its arrays from an element's first declaration and writes every later one
     // into them: a name declared twice corrupted its heap.
+    if (!is_name(words[1])) refuse_header(number, "'" + std::string(words[1]) + "' is not an element name");
     for (const auto& e : elements_) {
       if (e.name == words[1]) refuse_header(number, "element '" + e.name + "' declared twice");
     }
@@ -183,6 +196,7 @@ class PlyChecker {
       property.value = type_named(number, words[1]);
       property.name = words[2];
     }
+    if (!is_name(property.name)) refuse_header(number, "'" + property.name + "' is not a property name");
     for (const auto& p : element.properties) {
       if (p.name == property.name) {
         refuse_header(number, "property '" + p.name + "' of element '" + element.name + "' declared twice");

@@ -13,7 +13,8 @@ namespace loupe {
 // Throws loupe::Error saying what is wrong (the header line or the element entry) unless FILE is:
 //   ply / format ascii|binary_little_endian|binary_big_endian 1.0 / then comment, obj_info,
 //   element NAME COUNT, property TYPE NAME, property list COUNT_TYPE ITEM_TYPE NAME / end_header
-// with every property inside an element, no element or property of an element named twice, and a
+// with names of letters, digits and _ - . that begin with a letter or _, every property inside an
+// element, no element or property of an element named twice, and a
 // body that holds every entry the header declares: each value a number of its type (integral for
 // integer types), each list's count a whole number >= 0, an ASCII entry on a line of its own.
 // Bytes after the last entry are allowed (a trailing newline, say).

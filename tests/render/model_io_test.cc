@@ -761,6 +761,9 @@ TEST_F(ModelIoTest, PlyNotAsTheFormatDefinesIsRefusedBeforeAssimpReadsIt) {
   twice.insert(body - 11, "element face 6\nproperty list uchar uint vertex_indices\n");
   twice += cube.substr(body + 8 * 13);
   EXPECT_THAT(refused("twice.ply", twice), HasSubstr("line 11: element 'face' declared twice"));
+  // Assimp took a name beginning with a long run of digits for a count and asked for 100 GB.
+  EXPECT_THAT(refused("digits.ply", std::string(cube).replace(cube.find("vertex 8"), 6, std::string(90, '9') + "vertex")),
+              HasSubstr("line 4: '999"));
   EXPECT_THAT(refused("type.ply", std::string(cube).replace(cube.find("float y"), 7, "folat y")),
               HasSubstr("line 6: unknown type 'folat'"));
   EXPECT_THAT(refused("keyword.ply", std::string(cube).replace(cube.find("property uchar"), 8, "propertH")),
