@@ -7,6 +7,7 @@
 #include "calib/calibration_set.h"
 #include "calib/intrinsics_file.h"
 #include "core/error.h"
+#include "core/json_reader.h"
 #include "tracking/line_extractor.h"
 
 namespace loupe::assembly {
@@ -121,44 +122,58 @@ nlohmann::json IntrinsicsWizard::views_json() const {
 }
 
 void IntrinsicsWizard::restore(const nlohmann::json& j, const std::string& where) {
+  // Through JsonNode, whose typed reads check type and range: a number no int holds (libFuzzer's
+  // "image_size": [2448, 20e50]) was converted unchecked before, which is undefined behaviour.
+  const JsonNode root(j, where, "");
   auto fail = [&](const std::string& what) -> void { throw Error(where + ": " + what); };
-  try {
-    if (j.at("camera").get<std::string>() != camera_) fail("camera: views of another camera");
-    if (j.at("image_size").at(0).get<int>() != image_size_.width || j.at("image_size").at(1).get<int>() != image_size_.height) {
-      fail("image_size: views of another image size");
-    }
-    const auto& b = j.at("board");
-    if (b.at("inner_corners").at(0).get<int>() != options_.board.size.width ||
-        b.at("inner_corners").at(1).get<int>() != options_.board.size.height ||
-        std::abs(b.at("square_mm").get<double>() - options_.board.square_mm) > 1e-9) {
-      fail("board: views of another board");
-    }
-    std::vector<WizardView> views;
-    calib::CaptureRule rule(calib::inner_corner_pattern(options_.board), image_size_, options_.capture);
-    for (const auto& jv : j.at("views")) {
-      WizardView v;
-      v.name = jv.at("name").get<std::string>();
-      v.view.name = v.name;
-      v.time_s = jv.at("time_s").get<double>();
-      const auto& p = jv.at("params");
-      v.params = {p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>(), p.at(3).get<double>()};
-      for (const auto& o : jv.at("object_points_mm")) {
-        v.view.object_points.emplace_back(o.at(0).get<float>(), o.at(1).get<float>(), o.at(2).get<float>());
-      }
-      for (const auto& o : jv.at("image_points_px")) v.view.image_points.emplace_back(o.at(0).get<float>(), o.at(1).get<float>());
-      if (v.view.object_points.size() != v.view.image_points.size() || v.view.image_points.size() < 4) {
-        fail("views: " + v.name + ": object and image points differ in count, or fewer than 4");
-      }
-      rule.keep(v.params);
-      views.push_back(std::move(v));
-    }
-    views_ = std::move(views);
-    rule_ = std::move(rule);
-    dropped_.clear();
-    captured_ = std::max(j.value("captured", 0), static_cast<int>(views_.size()));
-  } catch (const nlohmann::json::exception& e) {
-    fail(std::string("malformed: ") + e.what());
+  if (root.at("camera").as_string() != camera_) fail("camera: views of another camera");
+  const JsonNode size = root.at("image_size");
+  if (size.at(std::size_t{0}).as_int() != image_size_.width || size.at(std::size_t{1}).as_int() != image_size_.height) {
+    fail("image_size: views of another image size");
   }
+  const JsonNode b = root.at("board");
+  const JsonNode corners = b.at("inner_corners");
+  if (corners.at(std::size_t{0}).as_int() != options_.board.size.width ||
+      corners.at(std::size_t{1}).as_int() != options_.board.size.height ||
+      std::abs(b.at("square_mm").as_double() - options_.board.square_mm) > 1e-9) {
+    fail("board: views of another board");
+  }
+  // Points are kept as float: a coordinate beyond float's range is refused, not converted.
+  const auto point = [](const JsonNode& n, std::size_t dims) {
+    const std::vector<double> v = n.as_doubles(dims);
+    for (double x : v) {
+      if (!(std::abs(x) <= 1e30)) n.fail("coordinate out of range");
+    }
+    return v;
+  };
+  std::vector<WizardView> views;
+  calib::CaptureRule rule(calib::inner_corner_pattern(options_.board), image_size_, options_.capture);
+  for (const JsonNode& jv : root.at("views").items()) {
+    WizardView v;
+    v.name = jv.at("name").as_string();
+    v.view.name = v.name;
+    v.time_s = jv.at("time_s").as_double();
+    const std::vector<double> p = jv.at("params").as_doubles(4);
+    v.params = {p[0], p[1], p[2], p[3]};
+    for (const JsonNode& o : jv.at("object_points_mm").items()) {
+      const auto x = point(o, 3);
+      v.view.object_points.emplace_back(static_cast<float>(x[0]), static_cast<float>(x[1]), static_cast<float>(x[2]));
+    }
+    for (const JsonNode& o : jv.at("image_points_px").items()) {
+      const auto x = point(o, 2);
+      v.view.image_points.emplace_back(static_cast<float>(x[0]), static_cast<float>(x[1]));
+    }
+    if (v.view.object_points.size() != v.view.image_points.size() || v.view.image_points.size() < 4) {
+      fail("views: " + v.name + ": object and image points differ in count, or fewer than 4");
+    }
+    rule.keep(v.params);
+    views.push_back(std::move(v));
+  }
+  views_ = std::move(views);
+  rule_ = std::move(rule);
+  dropped_.clear();
+  const int captured = root.has("captured") ? root.at("captured").as_int() : 0;
+  captured_ = std::max(captured, static_cast<int>(views_.size()));
 }
 
 void IntrinsicsWizard::set_solve_options(const calib::IntrinsicsCalibrationOptions& solve) {

@@ -72,6 +72,19 @@ TEST(IntrinsicsWizardViews, AnotherBoardOrAMalformedFileIsRefusedAndTheViewsStay
   broken["views"][2].erase("image_points_px");
   EXPECT_THROW(w.restore(broken, "views.json"), Error);
   EXPECT_EQ(w.views().size(), 4u);
+  // Numbers no int or float holds (libFuzzer: an image height of 20e50 was converted unchecked).
+  nlohmann::json huge = projected_views(5);
+  huge["image_size"][1] = 20e50;
+  try {
+    w.restore(huge, "views.json");
+    ADD_FAILURE() << "an image height of 20e50 was taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("views.json: image_size[1]: expected an integer"), std::string::npos) << e.what();
+  }
+  nlohmann::json far = projected_views(5);
+  far["views"][1]["image_points_px"][0][0] = 1e300;
+  EXPECT_THROW(w.restore(far, "views.json"), Error);
+  EXPECT_EQ(w.views().size(), 4u);
 }
 
 }  // namespace
