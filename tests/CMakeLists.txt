@@ -1,5 +1,14 @@
 include(GoogleTest)
 
+# ctest -j starts the tests it knows to be long first, from the costs of earlier runs; a fresh
+# build has none and would start the 200 s GUI procedure among the last. It starts from the costs
+# measured here (ctest_costs.txt: name, runs, seconds of the tests over 3 s; ctest skips a name with
+# a space in it) and keeps its own after.
+set(cost_file ${CMAKE_BINARY_DIR}/Testing/Temporary/CTestCostData.txt)
+if(NOT EXISTS ${cost_file})
+  configure_file(ctest_costs.txt ${cost_file} COPYONLY)
+endif()
+
 # One test executable per test folder, with one ctest label. The repository is found through
 # ctest's environment (LOUPE_SOURCE_DIR), never relative to the working directory; programs of the
 # build tree are compiled in as absolute paths (LOUPE_EXE). gtest_discover_tests splits property

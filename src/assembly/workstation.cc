@@ -125,11 +125,13 @@ void Workstation::enqueue(std::function<void()> command, bool refused_during_pro
   if (refused_during_procedure && procedure_active_) {
     refuse(what + " refused: a procedure is running (abort it, or wait until it ends)");
     std::lock_guard lock(mutex_);
+    ++state_.commands_queued;
     ++state_.commands_done;
     return;
   }
   {
     std::lock_guard lock(mutex_);
+    ++state_.commands_queued;
     queue_.push_back(std::move(command));
   }
   wake_.notify_all();

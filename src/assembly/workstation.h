@@ -151,7 +151,8 @@ struct WorkstationState {
   std::optional<ProcedureStatus> procedure;
   std::string message;             // the last refusal or error of a command, for the status line
   std::uint64_t message_seq = 0;   // counts them
-  std::uint64_t commands_done = 0; // commands the worker has carried out (or refused)
+  std::uint64_t commands_queued = 0; // commands handed to the worker (a refusal at once counts too)
+  std::uint64_t commands_done = 0;   // of them, carried out or refused: all settled when equal
   std::optional<double> bench_clock_s;
   std::string calibration_file;
   std::optional<ReplayStatus> replay;

@@ -49,7 +49,11 @@ void InputDriver::drag(float x0, float y0, float x1, float y1) {
 }
 
 void InputDriver::apply(ImGuiIO& io, const WidgetRects& rects) {
-  if (actions_.empty()) return;
+  if (actions_.empty()) {
+    if (has_pointer_) io.MousePos = ImVec2(last_x_, last_y_);
+    return;
+  }
+  has_pointer_ = true;
   Action& a = actions_.front();
   // Where a click goes: its widget's centre in the last frame (a widget may appear a frame late).
   // The press waits until the widget was drawn where the mouse already is: a layout that changed

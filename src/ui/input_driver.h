@@ -25,8 +25,10 @@ class InputDriver {
   // The last click whose widget was not drawn (its ID), for the test's message.
   const std::string& missing_widget() const { return missing_; }
 
-  // Applies this frame's phase; call after ImGui_ImplGlfw_NewFrame(). Does nothing when idle
-  // (the real mouse and keyboard then act as usual).
+  // Applies this frame's phase; call after ImGui_ImplGlfw_NewFrame(). Until its first action it
+  // does nothing (the real mouse and keyboard act as usual); after it, it keeps the mouse where
+  // its last action left it, so that the X server's pointer (which another window on the same
+  // server moves into and out of) never changes what is hovered between two actions.
   void apply(ImGuiIO& io, const WidgetRects& rects);
 
  private:
@@ -42,6 +44,7 @@ class InputDriver {
   std::deque<Action> actions_;
   std::string missing_;
   float last_x_ = 0, last_y_ = 0;
+  bool has_pointer_ = false;  // an action has placed the mouse
 };
 
 }  // namespace loupe::ui

@@ -74,11 +74,26 @@ class Gui : public ::testing::Test {
     std::filesystem::remove_all(out_);
   }
   assembly::Workstation& ws() { return app_->workstation(); }
-  // Clicks a widget and runs frames until the driver is done and the worker has carried out `commands` more.
+  // Clicks a widget and runs frames until the driver has delivered the click.
   void click(const std::string& id) {
     app_->driver().click(id);
     ASSERT_TRUE(app_->run_until([&] { return app_->driver().idle(); }, 10)) << id;
     ASSERT_TRUE(app_->driver().missing_widget().empty()) << "not drawn: " << app_->driver().missing_widget();
+  }
+  // Does `input` (a click, a key) and runs frames until the window has handed the worker a command
+  // and the worker has carried out every command it holds. The bound is generous: the worker runs
+  // at low priority and, beside other tests on a loaded machine, a frame can take seconds.
+  void input_then_settle(const std::function<void()>& input, const std::string& what) {
+    const std::uint64_t queued = ws().state().commands_queued;
+    input();
+    const bool settled = app_->run_until([&] {
+      const auto s = ws().state();
+      return app_->driver().idle() && s.commands_queued > queued && s.commands_done == s.commands_queued;
+    }, 60);
+    const auto s = ws().state();
+    ASSERT_TRUE(settled) << what << ": " << (app_->driver().idle() ? "" : "the input was not delivered; ")
+                         << (s.commands_queued > queued ? "" : "the window handed the worker no command; ")
+                         << "the worker has done " << s.commands_done << " of " << s.commands_queued << " commands";
   }
   std::filesystem::path out_;
   std::unique_ptr<GuiApp> app_;
@@ -122,18 +137,14 @@ TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
   ASSERT_NE(x, nullptr);
   const std::string name = x->name;
   const double before = x->status.target;
-  std::uint64_t done = ws().state().commands_done;
-  click("jog+:" + name);  // the default step: 1 um
-  ASSERT_TRUE(app_->run_until([&] { return ws().state().commands_done > done; }, 10));
+  input_then_settle([&] { app_->driver().click("jog+:" + name); }, "jog+ button");  // the default step: 1 um
   EXPECT_NEAR(target_of(ws().state(), name), before + 0.001, 1e-9);
 
   app_->driver().press_key(GLFW_KEY_ESCAPE);
   ASSERT_TRUE(app_->run_until([&] { return app_->driver().idle(); }, 10));
   ASSERT_TRUE(ws().state().fault) << "Escape latches the emergency stop";
   app_->screenshot(artifact("gui_estop.png"));
-  done = ws().state().commands_done;
-  click("jog+:" + name);
-  ASSERT_TRUE(app_->run_until([&] { return ws().state().commands_done > done; }, 10));
+  input_then_settle([&] { app_->driver().click("jog+:" + name); }, "jog+ button with the stop latched");
   EXPECT_NEAR(target_of(ws().state(), name), before + 0.001, 1e-9) << "refused while the fault is latched";
   EXPECT_NE(ws().state().message.find("fault latched"), std::string::npos) << ws().state().message;
   click("clear_fault");
@@ -148,13 +159,11 @@ TEST_F(Gui, JogButtonMovesOneStepEscapeLatchesTheStopAndRefusesTheNextJog) {
   // over that view, jogs the keyboard's stage (the carrier, which carries CCD-3) by 10 um.
   const auto view = app_->window().rects().find("view:CCD-3");
   ASSERT_TRUE(view);
-  app_->driver().click_at(view->cx(), view->cy());
-  ASSERT_TRUE(app_->run_until([&] { return ws().state().first_point.has_value(); }, 20));
+  input_then_settle([&] { app_->driver().click_at(view->cx(), view->cy()); }, "click on CCD-3's view");
+  ASSERT_TRUE(ws().state().first_point.has_value());
   EXPECT_EQ(ws().state().first_point->camera, "CCD-3");
   const double x_before = target_of(ws().state(), name);
-  done = ws().state().commands_done;
-  app_->driver().press_key(GLFW_KEY_RIGHT);
-  ASSERT_TRUE(app_->run_until([&] { return app_->driver().idle() && ws().state().commands_done > done; }, 10));
+  input_then_settle([&] { app_->driver().press_key(GLFW_KEY_RIGHT); }, "right arrow over CCD-3's view");
   const auto s = ws().state();
   EXPECT_EQ(s.message.find("cannot move"), std::string::npos) << s.message;
   std::string targets;
