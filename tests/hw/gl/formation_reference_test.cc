@@ -39,7 +39,8 @@ ImagingOptions noise_free_options(const BenchConfig& config, const std::string& 
 }
 
 // Sub-pixel positions where a row (or column) crosses `level` steeply (>= min_slope DN/px), with
-// the crossing's sign; a shading gradient that crosses it slowly is not an edge.
+// the crossing's sign; a shading gradient that crosses it slowly is not an edge. A sample exactly
+// at the level counts as above it: an edge whose grey value lands on the level is still an edge.
 struct Crossing {
   double at;
   bool rising;
@@ -48,7 +49,7 @@ std::vector<Crossing> crossings(const cv::Mat& line, double level, double min_sl
   std::vector<Crossing> out;
   for (int i = 0; i + 1 < line.cols; ++i) {
     const double a = line.at<std::uint8_t>(0, i), b = line.at<std::uint8_t>(0, i + 1);
-    if ((a - level) * (b - level) >= 0.0 || std::abs(b - a) < min_slope) continue;
+    if ((a < level) == (b < level) || std::abs(b - a) < min_slope) continue;
     out.push_back({i + (level - a) / (b - a), b > a});
   }
   return out;
