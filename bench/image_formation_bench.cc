@@ -1,11 +1,13 @@
 // Simulated frame time of every camera of the two example scenes at their 2448 x 2050: image
 // formation alone (defocus blur, illumination, vignetting, distortion, noise, 8 bits) and render +
-// image formation, each with OpenCV on one thread and on all of them.
+// image formation, each with OpenCV on one thread and on all of them; and each scene's cameras
+// formed in turn, as a procedure grabs them.
 #include <benchmark/benchmark.h>
 
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "hw/image_formation.h"
 #include "render/egl_context.h"
@@ -79,8 +81,37 @@ void render_and_form(benchmark::State& state, const Scene* scene, std::string na
   state.SetLabel(f.context->description());
 }
 
+// A procedure's pattern: each camera of the scene in turn (paper 000: C1, C2, C3), so that the
+// work images of one camera's layers are not those of the next. Time per frame.
+void cameras_in_turn(benchmark::State& state, const Scene* scene) {
+  Fixture& f = fixture();
+  std::vector<RenderResult> renders(scene->cameras.size());
+  std::vector<ImageFormer> formers;
+  for (std::size_t i = 0; i < scene->cameras.size(); ++i) {
+    const Camera& camera = scene->cameras[i];
+    RenderRequest r = request();
+    r.coverage = true;  // as SimulatedCamera::grab asks
+    f.renderer.render_into(*scene, camera, r, renders[i]);
+    formers.emplace_back(camera, options_for(camera.name));
+  }
+  OpenCvThreads t(1);
+  for (std::size_t i = 0; i < formers.size(); ++i) benchmark::DoNotOptimize(formers[i].form(renders[i], 0).data);
+  std::uint64_t frame = 1;
+  for (auto _ : state) {
+    const std::size_t i = frame % formers.size();
+    benchmark::DoNotOptimize(formers[i].form(renders[i], frame++).data);
+  }
+  state.SetLabel(std::to_string(formers.size()) + " cameras in turn, ms per frame");
+}
+
 void register_all() {
   Fixture& f = fixture();
+  benchmark::RegisterBenchmark("BM_ImageFormationCamerasInTurn/paper000/1thread", cameras_in_turn, &f.paper000)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark("BM_ImageFormationCamerasInTurn/paper002/1thread", cameras_in_turn, &f.paper002)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
   for (const Scene* scene : {&f.paper000, &f.paper002}) {
     for (const Camera& camera : scene->cameras) {
       for (int threads : {1, 0}) {

@@ -21,143 +21,56 @@ int reduction(double sigma) {
   return f;
 }
 
-// A work image whose memory only grows. cv::Mat::create frees and allocates anew whenever the
-// size changes, every layer has a size of its own, and a fresh block of megabytes costs a page
-// fault per 4 kB: more than the blur that fills it.
-class Scratch {
- public:
-  cv::Mat& of(int rows, int cols) {
-    const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
-    if (store_.total() < n) store_.create(1, static_cast<int>(n + n / 4), CV_32FC1);
-    view_ = cv::Mat(rows, cols, CV_32FC1, store_.data);
-    return view_;
-  }
-
- private:
-  cv::Mat store_, view_;
-};
-
-// A Gaussian of sigma (px) from src into dst (same size; may be a view), at full resolution.
+// A Gaussian of sigma (px) from src into dst (same size; may be a view). Wide ones run on the
+// image reduced by f = 2^j (area down, linear up; together they add about (f/2)^2 of variance,
+// which the coarse kernel leaves out).
 void smooth(const cv::Mat& src, cv::Mat& dst, double sigma) {
   if (sigma < 0.25) {
     src.copyTo(dst);
     return;
   }
-  const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
-  // Isolated: src may be a view, and what lies around it in its parent is not part of it.
-  cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
-}
-
-// A wide Gaussian of src (sigma >= 3 px) run on the means of cells of f x f pixels from src's
-// corner (f = reduction(sigma); the last cells of a row or column may be smaller) and left at that
-// size: at(x) after row(y) interpolates it bilinearly at pixel (x, y), whose centre lies at cell
-// coordinate (x + 0.5) / f - 0.5. The cell means and the interpolation add about (f/2)^2 of
-// variance, which the cells' kernel leaves out. For the layers' continuation, which varies over
-// >= 6 px and is needed only behind nearer pixels.
-class ReducedSmooth {
- public:
-  // False where sigma runs at full resolution (then nothing is done).
-  bool run(const cv::Mat& src, double sigma, Scratch& store) {
-    const int f = reduction(sigma);
-    if (sigma < 0.25 || f == 1) return false;
-    const int cw = (src.cols + f - 1) / f, ch = (src.rows + f - 1) / f;
-    thread_local Scratch cell_store;
-    thread_local std::vector<float> column_sums;
-    cv::Mat& cells = cell_store.of(ch, cw);
-    column_sums.resize(static_cast<std::size_t>(src.cols));
-    for (int cy = 0; cy < ch; ++cy) {
-      const int y0 = cy * f, y1 = std::min(y0 + f, src.rows);
-      std::fill(column_sums.begin(), column_sums.end(), 0.0f);
-      for (int y = y0; y < y1; ++y) {
-        const float* in = src.ptr<float>(y);
-        float* acc = column_sums.data();
-        for (int x = 0; x < src.cols; ++x) acc[x] += in[x];
-      }
-      float* c = cells.ptr<float>(cy);
-      for (int i = 0; i < cw; ++i) {
-        const int x0 = i * f, x1 = std::min(x0 + f, src.cols);
-        float sum = 0.0f;
-        for (int x = x0; x < x1; ++x) sum += column_sums[static_cast<std::size_t>(x)];
-        c[i] = sum / static_cast<float>((x1 - x0) * (y1 - y0));
-      }
-    }
-    const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
-    const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
-    blurred_ = store.of(ch, cw);
-    cv::GaussianBlur(cells, blurred_, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
-    f_ = f;
-    xi_.resize(static_cast<std::size_t>(src.cols)), xt_.resize(xi_.size());
-    for (int x = 0; x < src.cols; ++x) cell_of(x, cw, xi_[x], xt_[x]);
-    row_.resize(static_cast<std::size_t>(cw) + 1);
-    return true;
-  }
-  void row(int y) {
-    int j;
-    float t;
-    cell_of(y, blurred_.rows, j, t);
-    const float *r0 = blurred_.ptr<float>(j), *r1 = blurred_.ptr<float>(std::min(j + 1, blurred_.rows - 1));
-    for (int i = 0; i < blurred_.cols; ++i) row_[i] = r0[i] + t * (r1[i] - r0[i]);
-    row_[blurred_.cols] = row_[blurred_.cols - 1];
-  }
-  float at(int x) const {
-    const int i = xi_[x];
-    return row_[i] + xt_[x] * (row_[i + 1] - row_[i]);
-  }
-
- private:
-  // Pixel d's cell i and its weight t towards cell i + 1 (both ends clamped).
-  void cell_of(int d, int n, int& i, float& t) const {
-    const float u = std::clamp((static_cast<float>(d) + 0.5f) / static_cast<float>(f_) - 0.5f, 0.0f,
-                               static_cast<float>(n - 1));
-    i = std::min(static_cast<int>(u), std::max(n - 2, 0));
-    t = n > 1 ? u - static_cast<float>(i) : 0.0f;
-  }
-  cv::Mat blurred_;
-  int f_ = 1;
-  std::vector<int> xi_;
-  std::vector<float> xt_, row_;
-};
-
-// Where a layer has pixels of nearer layers (pn > 0), it is continued behind them with its own
-// radiance, extrapolated by normalised convolution (d = smooth(m), dl = smooth(m * radiance)) and
-// fading out where d is small; a = coverage, p = premultiplied radiance of the layer so continued.
-inline void continue_behind(float pm, float pn, float pl, float pd, float pdl, float& pa, float& pp) {
-  const float ext = pn * std::min(50.0f * pd, 1.0f);
-  const float fill = pd > 1e-6f ? pdl / pd : 0.0f;
-  pa = pm + ext;
-  pp = pl + ext * fill;
-}
-
-// m, n, ml -> a, p (all of one size) with the continuation's Gaussian of sigma_fill: run reduced
-// and interpolated only behind nearer pixels (elsewhere a = m, p = ml), or at full size where it
-// is narrow, into d and dl.
-void continue_layer(const cv::Mat& m, const cv::Mat& n, const cv::Mat& ml, double sigma_fill, cv::Mat& d, cv::Mat& dl,
-                    cv::Mat& a, cv::Mat& p) {
-  thread_local Scratch d_store, dl_store;
-  thread_local ReducedSmooth rd, rdl;
-  if (rd.run(m, sigma_fill, d_store) && rdl.run(ml, sigma_fill, dl_store)) {
-    for (int r = 0; r < m.rows; ++r) {
-      const float *pm = m.ptr<float>(r), *pn = n.ptr<float>(r), *pl = ml.ptr<float>(r);
-      float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
-      bool row_ready = false;
-      for (int x = 0; x < m.cols; ++x) {
-        if (pn[x] <= 0.0f) {
-          pa[x] = pm[x], pp[x] = pl[x];
-          continue;
-        }
-        if (!row_ready) rd.row(r), rdl.row(r), row_ready = true;
-        continue_behind(pm[x], pn[x], pl[x], rd.at(x), rdl.at(x), pa[x], pp[x]);
-      }
-    }
+  const int f = reduction(sigma);
+  if (f == 1) {
+    const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
+    // Isolated: src may be a view, and what lies around it in its parent is not part of it.
+    cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
     return;
   }
-  smooth(m, d, sigma_fill);
-  smooth(ml, dl, sigma_fill);
-  for (int r = 0; r < m.rows; ++r) {
-    const float *pm = m.ptr<float>(r), *pn = n.ptr<float>(r), *pl = ml.ptr<float>(r);
-    const float *pd = d.ptr<float>(r), *pdl = dl.ptr<float>(r);
-    float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
-    for (int x = 0; x < m.cols; ++x) continue_behind(pm[x], pn[x], pl[x], pd[x], pdl[x], pa[x], pp[x]);
+  thread_local cv::Mat small, blurred;
+  cv::resize(src, small, cv::Size((src.cols + f - 1) / f, (src.rows + f - 1) / f), 0, 0, cv::INTER_AREA);
+  const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
+  const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
+  cv::GaussianBlur(small, blurred, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
+  cv::resize(blurred, dst, dst.size(), 0, 0, cv::INTER_LINEAR);
+}
+
+// smooth() of two images of one size with one sigma: where it runs reduced, both are reduced in one
+// pass over a two-channel image (cv::resize's area reduction works per channel with the same
+// weights, so each comes out as alone, bit for bit, in about half the time of two passes).
+void smooth_pair(const cv::Mat& a, const cv::Mat& b, cv::Mat& a_out, cv::Mat& b_out, double sigma) {
+  const int f = reduction(sigma);
+  if (sigma < 0.25 || f == 1) {
+    smooth(a, a_out, sigma);
+    smooth(b, b_out, sigma);
+    return;
+  }
+  // The pair image's memory only grows: cv::Mat::create frees and allocates anew whenever the size
+  // changes, every layer of every camera has a size of its own, and a fresh block of 40 MB costs a
+  // page fault per 4 kB.
+  thread_local std::vector<cv::Vec2f> pair_store;
+  thread_local cv::Mat small_pair, small[2], blurred;
+  pair_store.resize(std::max(pair_store.size(), a.total()));
+  cv::Mat pair(a.rows, a.cols, CV_32FC2, pair_store.data());
+  const cv::Mat both[2] = {a, b};
+  cv::merge(both, 2, pair);
+  cv::resize(pair, small_pair, cv::Size((a.cols + f - 1) / f, (a.rows + f - 1) / f), 0, 0, cv::INTER_AREA);
+  cv::split(small_pair, small);
+  const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
+  const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
+  cv::Mat* out[2] = {&a_out, &b_out};
+  for (int i = 0; i < 2; ++i) {
+    cv::GaussianBlur(small[i], blurred, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
+    cv::resize(blurred, *out[i], out[i]->size(), 0, 0, cv::INTER_LINEAR);
   }
 }
 
@@ -268,11 +181,8 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   const int cw = (roi.x + roi.width + f - 1) / f - gx0, ch = (roi.y + roi.height + f - 1) / f - gy0;
   const int px0 = gx0 * f, py0 = gy0 * f;
   const int px1 = std::min((gx0 + cw) * f, cols), py1 = std::min((gy0 + ch) * f, rows);
-  thread_local Scratch store[9];
-  cv::Mat& M = store[0].of(ch, cw);
-  cv::Mat& N = store[1].of(ch, cw);
-  cv::Mat& ML = store[2].of(ch, cw);
-  for (cv::Mat* x : {&M, &N, &ML}) x->setTo(0);
+  thread_local cv::Mat M, N, ML, D, DL, A, P, BA, BP;
+  for (cv::Mat* x : {&M, &N, &ML}) x->create(ch, cw, CV_32FC1), x->setTo(0);
   for (int y = py0; y < py1; ++y) {
     const Span& s = spans[y];
     if (s.x1 < s.x0) continue;
@@ -313,14 +223,25 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   const double fc = static_cast<double>(f);
   cv::Mat a = M, p = ML;
   if (any_nearer) {
+    D.create(ch, cw, CV_32FC1), DL.create(ch, cw, CV_32FC1);
     const double s_fill = std::sqrt(std::max(sigma_fill * sigma_fill / (fc * fc) - 0.25, 0.01));
-    a = store[5].of(ch, cw), p = store[6].of(ch, cw);
-    continue_layer(M, N, ML, s_fill, store[3].of(ch, cw), store[4].of(ch, cw), a, p);
+    smooth_pair(M, ML, D, DL, s_fill);
+    A.create(ch, cw, CV_32FC1), P.create(ch, cw, CV_32FC1);
+    for (int cy = 0; cy < ch; ++cy) {
+      const float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+      const float *pd = D.ptr<float>(cy), *pdl = DL.ptr<float>(cy);
+      float *pa = A.ptr<float>(cy), *pp = P.ptr<float>(cy);
+      for (int c = 0; c < cw; ++c) {
+        const float ext = pn[c] * std::min(50.0f * pd[c], 1.0f);
+        const float fill = pd[c] > 1e-6f ? pdl[c] / pd[c] : 0.0f;
+        pa[c] = pm[c] + ext;
+        pp[c] = pl[c] + ext * fill;
+      }
+    }
+    a = A, p = P;
   }
   const double s = std::sqrt(std::max(sigma * sigma / (fc * fc) - 0.25, 0.01));
   const int ksize = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
-  cv::Mat& BA = store[7].of(ch, cw);
-  cv::Mat& BP = store[8].of(ch, cw);
   cv::GaussianBlur(a, BA, cv::Size(ksize, ksize), s, s, cv::BORDER_REPLICATE);
   cv::GaussianBlur(p, BP, cv::Size(ksize, ksize), s, s, cv::BORDER_REPLICATE);
 
@@ -541,8 +462,19 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
     if (any_nearer) {
       // Layer k continued behind the nearer pixels, fading out where it is far away.
       cv::Mat d = ws.d(roi), dl = ws.dl(roi);
+      smooth_pair(m, ml, d, dl, sigma_fill);
       a = ws.a(roi), p = ws.p(roi);
-      continue_layer(m, n, ml, sigma_fill, d, dl, a, p);
+      for (int r = 0; r < roi.height; ++r) {
+        const float *pm = m.ptr<float>(r), *pn = n.ptr<float>(r), *pl = ml.ptr<float>(r);
+        const float *pd = d.ptr<float>(r), *pdl = dl.ptr<float>(r);
+        float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
+        for (int x = 0; x < roi.width; ++x) {
+          const float ext = pn[x] * std::min(50.0f * pd[x], 1.0f);
+          const float fill = pd[x] > 1e-6f ? pdl[x] / pd[x] : 0.0f;
+          pa[x] = pm[x] + ext;
+          pp[x] = pl[x] + ext * fill;
+        }
+      }
     }
     if (sigma >= options.min_sigma_px && sigma >= 0.25) {  // below 0.25 px smooth() leaves it as it is
       // The tiles where the layer is non-zero.
