@@ -41,7 +41,14 @@ void fit_silhouette_pairs(std::vector<MeasuredLine>& measured, const std::vector
     for (const char* part : {"a", "b"}) {
       MeasuredLine* left = find("L_" + i + part + "4");
       MeasuredLine* right = find("L_" + i + part + "5");
-      if (left && right) fit_as_pair(*left, *right);
+      if (!left || !right) continue;
+      const std::optional<double> turn = fit_as_pair(*left, *right);
+      // B's tip face turns with its sides.
+      MeasuredLine* tip = std::string(part) == "b" ? find("L_" + i + "b_tip") : nullptr;
+      if (turn && tip && tip->found) {
+        const double own = calib::wrap_line_angle(tip->found->line.angle() - tip->predicted.line.angle());
+        turn_about_middle(*tip->found, *turn - own);
+      }
     }
   }
 }

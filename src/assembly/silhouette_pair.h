@@ -22,6 +22,11 @@ namespace loupe::assembly {
 std::optional<double> fit_as_pair(MeasuredLine& first, MeasuredLine& second);
 
 // Every pair among `measured`: for each side camera "Ci", A's L_ia4, L_ia5 and B's L_ib4, L_ib5.
+// B's tip line L_ib_tip takes the turn of B's pair too, about the middle of its segment. It is
+// measured on a short piece of the left lever's bottom face (about a fifth of B's width) and its
+// corner with L_ib5 lies about four such lengths away, so its own angle, which varies by about
+// 1.5 deg between frames, moved that corner by 10-18 px in the Jacobian run; the sides, 2.7 mm
+// long, know the turn far better.
 void fit_silhouette_pairs(std::vector<MeasuredLine>& measured, const std::vector<std::string>& side_cameras);
 
 }  // namespace loupe::assembly
