@@ -21,6 +21,19 @@ int reduction(double sigma) {
   return f;
 }
 
+// The size an image is reduced to by f.
+cv::Size reduced_size(const cv::Mat& src, int f) { return cv::Size((src.cols + f - 1) / f, (src.rows + f - 1) / f); }
+
+// The rest of a Gaussian of sigma (px) run reduced by f: the image reduced (area) is blurred with
+// the reduced kernel and brought back to dst's size (linear).
+void blur_reduced_and_expand(const cv::Mat& small, double sigma, int f, cv::Mat& dst) {
+  thread_local cv::Mat blurred;
+  const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
+  const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
+  cv::GaussianBlur(small, blurred, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
+  cv::resize(blurred, dst, dst.size(), 0, 0, cv::INTER_LINEAR);
+}
+
 // A Gaussian of sigma (px) from src into dst (same size; may be a view). Wide ones run on the
 // image reduced by f = 2^j (area down, linear up; together they add about (f/2)^2 of variance,
 // which the coarse kernel leaves out).
@@ -36,12 +49,9 @@ void smooth(const cv::Mat& src, cv::Mat& dst, double sigma) {
     cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
     return;
   }
-  thread_local cv::Mat small, blurred;
-  cv::resize(src, small, cv::Size((src.cols + f - 1) / f, (src.rows + f - 1) / f), 0, 0, cv::INTER_AREA);
-  const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
-  const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
-  cv::GaussianBlur(small, blurred, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
-  cv::resize(blurred, dst, dst.size(), 0, 0, cv::INTER_LINEAR);
+  thread_local cv::Mat small;
+  cv::resize(src, small, reduced_size(src, f), 0, 0, cv::INTER_AREA);
+  blur_reduced_and_expand(small, sigma, f, dst);
 }
 
 // smooth() of two images of one size with one sigma: where it runs reduced, both are reduced in one
@@ -58,20 +68,15 @@ void smooth_pair(const cv::Mat& a, const cv::Mat& b, cv::Mat& a_out, cv::Mat& b_
   // changes, every layer of every camera has a size of its own, and a fresh block of 40 MB costs a
   // page fault per 4 kB.
   thread_local std::vector<cv::Vec2f> pair_store;
-  thread_local cv::Mat small_pair, small[2], blurred;
+  thread_local cv::Mat small_pair, small[2];
   pair_store.resize(std::max(pair_store.size(), a.total()));
   cv::Mat pair(a.rows, a.cols, CV_32FC2, pair_store.data());
   const cv::Mat both[2] = {a, b};
   cv::merge(both, 2, pair);
-  cv::resize(pair, small_pair, cv::Size((a.cols + f - 1) / f, (a.rows + f - 1) / f), 0, 0, cv::INTER_AREA);
+  cv::resize(pair, small_pair, reduced_size(a, f), 0, 0, cv::INTER_AREA);
   cv::split(small_pair, small);
-  const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
-  const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
-  cv::Mat* out[2] = {&a_out, &b_out};
-  for (int i = 0; i < 2; ++i) {
-    cv::GaussianBlur(small[i], blurred, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
-    cv::resize(blurred, *out[i], out[i]->size(), 0, 0, cv::INTER_LINEAR);
-  }
+  blur_reduced_and_expand(small[0], sigma, f, a_out);
+  blur_reduced_and_expand(small[1], sigma, f, b_out);
 }
 
 // Full-frame work images, kept between calls: fresh 20 MB buffers per layer cost more in page
