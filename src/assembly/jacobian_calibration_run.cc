@@ -146,6 +146,7 @@ JacobianCalibrationRun::Measurement JacobianCalibrationRun::measure() {
         out.lines[m.predicted.name] = m.found->line;
       } else {
         result_.lines_not_found.push_back(m.failure + " (measurement " + std::to_string(measurements_) + ")");
+        out.not_found.push_back(m.failure);
       }
     }
   }
@@ -187,8 +188,21 @@ Eigen::Matrix<double, 6, 1> JacobianCalibrationRun::translation_features(const L
 void JacobianCalibrationRun::record(const Move& move, const Measurement& before, const Measurement& after) {
   const auto& b = before.lines;
   const auto& a = after.lines;
-  auto angles = [&]() { return rotation_features(b, a); };
-  auto points = [&]() { return translation_features(b, a); };
+  // A feature missing from either frame: say which searches failed, and why.
+  auto with_misses = [&](auto features) {
+    try {
+      return features();
+    } catch (const Error& e) {
+      std::string misses;
+      for (const auto* m : {&before, &after}) {
+        for (const std::string& f : m->not_found) misses += (misses.empty() ? "" : "; ") + f;
+      }
+      throw Error(std::string(e.what()) + " (moving " + move.axis + " by " + std::to_string(move.delta) +
+                  (misses.empty() ? "" : "; not found: " + misses) + ")");
+    }
+  };
+  auto angles = [&]() { return with_misses([&] { return rotation_features(b, a); }); };
+  auto points = [&]() { return with_misses([&] { return translation_features(b, a); }); };
   calib::JacobianSample s;
   s.increment = Eigen::Vector3d::Zero();
   s.increment(move.index) = move.delta;

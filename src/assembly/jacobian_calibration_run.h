@@ -137,7 +137,8 @@ class JacobianCalibrationRun : public Procedure {
   };
   using Lines = std::map<std::string, Line2d>;
   struct Measurement {
-    Lines lines;  // found lines by name
+    Lines lines;                         // found lines by name
+    std::vector<std::string> not_found;  // the searches that failed, with their reasons
   };
   // The features each kind of move changes, from the lines before and after it: J1's line
   // angles (rad) in C1, C2, C3; J2's lever corners in C1 and J3's tip corners in C2, C3 (px).

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 #include "core/error.h"
+#include "core/log.h"
+#include "tracking/profile_edge_search.h"
 
 namespace loupe::assembly {
 namespace {
@@ -181,6 +184,46 @@ tracking::LineExtractorOptions FeatureMeasureOptions::default_extractor() {
   return o;
 }
 
+namespace {
+
+bool has_profile_fallback(const std::string& name, const FeatureMeasureOptions& options) {
+  for (const std::string& suffix : options.profile_fallback_lines) {
+    if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) return true;
+  }
+  return false;
+}
+
+// The edge near prediction `p` from profiles across it, in the search's roi only (smoothing the
+// whole frame would cost tens of ms).
+std::optional<tracking::ExtractedLine> profile_edge_line(const cv::Mat& image, const cv::Rect& roi, const PredictedLine& p,
+                                                         const FeatureMeasureOptions& options, std::string& why) {
+  cv::Mat grey = image(roi);
+  if (grey.channels() != 1) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
+  const cv::Mat smooth = tracking::smoothed_for_edge_search(grey, options.profile_blur_px);
+  const Eigen::Vector2d origin(roi.x, roi.y);
+  const auto seg =
+      tracking::search_profile_edge(smooth, p.p1 - origin, p.p2 - origin, options.max_offset_px, options.profile_min_step, why);
+  if (!seg) return std::nullopt;
+  const Eigen::Vector2d a = (*seg)[0] + origin, b = (*seg)[1] + origin;
+  if ((b - a).norm() < options.min_length_fraction * (p.p2 - p.p1).norm()) {
+    why = "the agreeing stations span " + std::to_string(static_cast<int>((b - a).norm())) + " px";
+    return std::nullopt;
+  }
+  // Lines are undirected here: the turn from the prediction modulo pi.
+  if (std::abs(std::remainder(Line2d::through_points(a, b).angle() - p.line.angle(), M_PI)) > options.angle_tolerance_rad) {
+    why = "the edge found turns more than the angle tolerance from the prediction";
+    return std::nullopt;
+  }
+  tracking::ExtractedLine l;
+  l.line = Line2d::through_points(a, b);
+  l.p1 = a;
+  l.p2 = b;
+  l.confidence = 0.5;
+  return l;
+}
+
+}  // namespace
+
 std::vector<MeasuredLine> measure_lines(const cv::Mat& image, const std::vector<PredictedLine>& predicted,
                                         const FeatureMeasureOptions& options) {
   if (image.empty()) throw Error("paper 000 features: empty image");
@@ -222,6 +265,16 @@ std::vector<MeasuredLine> measure_lines(const cv::Mat& image, const std::vector<
     } else if (!m.found) {
       m.failure = p.name + " (" + p.camera + "): no segment of at least " + std::to_string(static_cast<int>(min_length)) +
                   " px (" + std::to_string(static_cast<int>(100 * options.min_length_fraction)) + " % of the predicted one)";
+    }
+    if (!m.found && has_profile_fallback(p.name, options)) {
+      std::string why;
+      if (auto l = profile_edge_line(image, roi, p, options, why)) {
+        LOUPE_LOG(kDebug, "paper 000 features: " << m.failure << "; found by profiles instead");
+        m.found = *l;
+        m.failure.clear();
+      } else {
+        m.failure += "; by profiles: " + why;
+      }
     }
     out.push_back(m);
   }

@@ -87,6 +87,16 @@ struct FeatureMeasureOptions {
   // corner, the end of another edge) is not the line.
   double min_length_fraction = 0.4;
   tracking::LineExtractorOptions extractor = default_extractor();
+  // Lines whose name ends with one of these are searched again, where no long enough segment was
+  // found, by grey-level profiles across the prediction (tracking/profile_edge_search.h): the edge
+  // where most stations agree. B's tip line: a side camera sees B's bottom as the lowest of its
+  // levers' and core's bottom faces, which blur differently at their depths, so that edge steps
+  // by a few px where one face takes over from the next, and a Hough segment along it fell short
+  // of min_length_fraction on some benches as made, failing the Jacobian run. Its angle is not
+  // used (fit_silhouette_pairs turns it with B's sides), only where it lies.
+  std::vector<std::string> profile_fallback_lines = {"b_tip"};
+  double profile_blur_px = 1.5;   // the smoothing before the profiles
+  double profile_min_step = 10.0;  // grey levels over 2 px
   // The line extractor's defaults with lower Canny thresholds (10 / 25): in C1, a lever's edge
   // over A's out-of-focus top face is a step of only 10-20 grey levels (both faces are bright
   // metal under the ring light), against about 1.5 grey levels of sensor noise.

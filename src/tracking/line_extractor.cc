@@ -224,11 +224,19 @@ LineExtraction extract_lines(const cv::Mat& image, const LineSearch& search,
     return out;
   }
 
-  // Canny on the (lightly blurred) region.
-  cv::Mat blurred = grey(roi), edges;
+  // Canny on the (lightly blurred) region, and the refinement below on that region blurred (the
+  // blur lowers the angle noise of the fit, within issue 5's targets) with the raw frame around it.
+  // Both work on a copy of the region and the margin they read: the blur used to be written into a
+  // view of the caller's frame, so that the frame itself was blurred there and every later search
+  // over that region saw it blurred once more, and found other lines.
+  const int margin = static_cast<int>(std::ceil(options.refinement.half_width_px)) + 3;
+  const int reach = margin + static_cast<int>(std::ceil(4.0 * options.blur_sigma_px)) + 1;
+  const cv::Rect work = cv::Rect(roi.x - reach, roi.y - reach, roi.width + 2 * reach, roi.height + 2 * reach) & all;
+  cv::Mat frame(grey.size(), CV_8UC1);  // only `work` is written and read (the rest is never touched)
+  grey(work).copyTo(frame(work));
+  cv::Mat blurred = frame(roi), edges;
   if (options.blur_sigma_px > 0.0) {
-    cv::GaussianBlur(grey(roi), blurred, cv::Size(), options.blur_sigma_px, options.blur_sigma_px,
-                     cv::BORDER_REPLICATE);
+    cv::GaussianBlur(blurred, blurred, cv::Size(), options.blur_sigma_px, options.blur_sigma_px, cv::BORDER_REPLICATE);
   }
   cv::Canny(blurred, edges, options.canny_low, options.canny_high, 3, true);
   const int n_edges = cv::countNonZero(edges);
@@ -264,7 +272,6 @@ LineExtraction extract_lines(const cv::Mat& image, const LineSearch& search,
 
   // Refinement of each segment on the raw image's gradient around it.
   const Eigen::Vector2d offset(roi.x, roi.y);
-  const int margin = static_cast<int>(std::ceil(options.refinement.half_width_px)) + 3;
   auto refine = [&](const Eigen::Vector2d& p1, const Eigen::Vector2d& p2, const Line2d& initial,
                     Candidate* c, std::string* why) {
     if (!options.refine) {
@@ -278,7 +285,7 @@ LineExtraction extract_lines(const cv::Mat& image, const LineSearch& search,
                                  static_cast<int>(std::floor(std::min(p1.y(), p2.y()))) - margin),
                        cv::Point(static_cast<int>(std::ceil(std::max(p1.x(), p2.x()))) + margin + 1,
                                  static_cast<int>(std::ceil(std::max(p1.y(), p2.y()))) + margin + 1));
-    const GradientField field = make_gradient_field(grey, box);
+    const GradientField field = make_gradient_field(frame, box & work);
     const EdgeRefinement r = refine_edge_line(field, initial, p1, p2, options.refinement);
     if (!r.ok()) {
       *why = r.failure;

@@ -256,6 +256,26 @@ TEST(LineExtractor, SearchesOnlyTheRegionOfInterestInImageCoordinates) {
   EXPECT_LT(errors_of(clipped.lines[0], right).offset_px, 0.05);
 }
 
+// The caller's frame is measured, never changed: a search blurred its region of the frame in place
+// (since the first version), so that a second search of the same region found other lines.
+TEST(LineExtractor, LeavesTheFrameAsItWasAndFindsTheSameLinesTwice) {
+  Line2d left, right;
+  const cv::Mat image = bar_image(&left, &right);
+  const cv::Mat before = image.clone();
+  LineSearch search;
+  search.roi = cv::Rect(150, 60, 60, 120);
+  const LineExtraction first = extract_lines(image, search);
+  EXPECT_EQ(cv::norm(image, before, cv::NORM_INF), 0.0) << "the search changed the frame";
+  const LineExtraction second = extract_lines(image, search);
+  ASSERT_TRUE(first.ok()) << first.failure;
+  ASSERT_EQ(first.lines.size(), second.lines.size());
+  for (std::size_t i = 0; i < first.lines.size(); ++i) {
+    EXPECT_EQ(first.lines[i].p1, second.lines[i].p1);
+    EXPECT_EQ(first.lines[i].p2, second.lines[i].p2);
+    EXPECT_EQ(first.lines[i].line.c, second.lines[i].line.c);
+  }
+}
+
 TEST(LineExtractor, TheAngleWindowExcludesEdgesOutsideIt) {
   const Line2d truth = line_at(30.0 * kDeg, {160.0, 120.0});
   const cv::Mat image = make_edge_image(truth);
