@@ -110,6 +110,17 @@ PredictionShift find_prediction_shift(const cv::Mat& image, const std::vector<Pr
     for (const auto& c : cands) {
       for (double d : c.offset) hypotheses.push_back(d * c.normal);
     }
+    // And the shift half-way between an edge of each of two parallel lines: a shift taken from one
+    // line leaves the whole of a scale error between them on the other (a part's two silhouettes,
+    // 1800 px apart in a side camera 0.8 % off its nominal scale: 14 px), where each line's
+    // tolerance allows that scale only over its own distance from the lines' centre.
+    for (std::size_t i = 0; i < cands.size(); ++i) {
+      for (std::size_t j = i + 1; j < cands.size(); ++j) {
+        for (double di : cands[i].offset) {
+          for (double dj : cands[j].offset) hypotheses.push_back(0.5 * (di * cands[i].normal + dj * cands[j].normal));
+        }
+      }
+    }
   }
   if (hypotheses.empty()) {
     out.failure = "no edge near " + std::string(any_crossing ? "two crossing" : "any") + " predicted line of " + out.camera;

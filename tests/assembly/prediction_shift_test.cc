@@ -59,6 +59,26 @@ TEST(PredictionShift, ParallelLinesFixTheShiftAcrossThemOnly) {
   EXPECT_NEAR(s.shift_px.y(), 0.0, 1e-9);  // along the lines: no information, no shift
 }
 
+// A part's two silhouettes in a side camera whose scale is 0.8 % off its nominal (a bench as made:
+// 2.6 sigma of the bench file's 0.3 %): 1800 px apart, imaged 14 px farther apart than predicted.
+// A shift taken from either edge leaves all 14 px on the other; the shift half-way leaves 7 px on
+// each, within their tolerance (3 px + 1.2 % of 900 px). Before, "1 of 2 lines agree".
+TEST(PredictionShift, TwoParallelSilhouettesAgreeAtAScaleOffByMoreThanHalfItsTolerance) {
+  cv::Mat image(1200, 2400, CV_8UC1, cv::Scalar(190));
+  const double shift = 30.0;
+  const double left = 300.0 - 7.0 + shift, right = 2100.0 + 7.0 + shift;  // the part, 0.8 % wider
+  cv::rectangle(image, cv::Point(static_cast<int>(left), 0), cv::Point(static_cast<int>(right) - 1, 1199), cv::Scalar(8),
+                cv::FILLED);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 2.0);
+  const std::vector<PredictedLine> sides = {predicted("L_2a4", {300, 900}, {300, 300}, "C2"),
+                                            predicted("L_2a5", {2100, 300}, {2100, 900}, "C2")};
+  const PredictionShift s = find_prediction_shift(image, sides);
+  ASSERT_TRUE(s.ok()) << s.failure;
+  EXPECT_EQ(s.lines_agreeing, 2);
+  EXPECT_NEAR(s.shift_px.x(), shift, 1.0);
+  EXPECT_LT(s.rms_px, 8.0);
+}
+
 TEST(PredictionShift, SaysWhyWhenThePatternIsNotThere) {
   const cv::Mat blank(600, 800, CV_8UC1, cv::Scalar(40));
   const PredictionShift s = find_prediction_shift(blank, rectangle(200, 150, 500, 400));
