@@ -1,21 +1,28 @@
-// `loupe trials --procedure align000 --n N --seed S [--bench FILE] --out DIR`: Monte-Carlo trials
-// (issue 6 §5) of paper 000's alignment on one simulated bench as made (the seed's cameras and
-// stages, its Jacobians calibrated once) with randomised parts, initial poses and noise per trial
-// (assembly/align000_trial.h), with a progress
-// bar; writes DIR/summary.json (n, success_rate, orientation_error_deg {p50, p95, max},
-// position_error_um {p50, p95, max}, steps {p50, max}, all against the truth) and DIR/report.html.
-// --jobs N runs N trials at once, each worker thread with its own EGL context.
+// `loupe trials --procedure align000|peg002 --n N --seed S [--bench FILE] --out DIR`: Monte-Carlo
+// trials (issue 6 §5, issue 15 §1) of a procedure, each trial on its own simulated bench as made
+// (cameras, stages, parts: the trial's seed in the bench file), calibrated as a lab would (the
+// Jacobians for align000; Zhang from imaged boards and the virtual camera for peg002), with a
+// progress bar; writes DIR/summary.json (n, success_rate, orientation_error_deg {p50, p95, max},
+// position_error_um {p50, p95, max}, steps {p50, max}, ... against the truth, and the failures by
+// stage and kind), DIR/report.html and DIR/trials.json (assembly/trial_shards.h).
+// --same-bench keeps one bench as made (the master seed's) for every trial, calibrated once for
+// align000; only the parts, initial poses and noise vary. --jobs N runs N trials at once, each
+// worker thread with its own EGL context. --shard K/N runs every N-th trial from the K-th, and
+// `loupe trials merge DIR... --out DIR` joins the shards' folders into the whole run's.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <vector>
 
 #include "app/commands.h"
 #include "assembly/align000_trial.h"
 #include "assembly/peg002_trial.h"
 #include "assembly/monte_carlo.h"
+#include "assembly/trial_shards.h"
 #include "assembly/trial_statistics.h"
 #include "core/error.h"
 #include "hw/bench_config.h"
@@ -36,7 +43,55 @@ struct TrialsArgs {
   bool quiet = false;
   double um_per_px = 3.0;  // peg002: CCD-3's resolution
   int jobs = 1;
+  bool same_bench = false;
+  std::string shard = "1/1";
 };
+
+struct MergeArgs {
+  std::vector<std::filesystem::path> dirs;
+  std::filesystem::path out;
+  bool quiet = false;
+};
+
+assembly::MonteCarloOptions monte_carlo_options(const TrialsArgs& a, const std::string& label) {
+  assembly::MonteCarloOptions mc;
+  mc.trials = a.n;
+  mc.master_seed = a.seed;
+  mc.progress_label = label;
+  mc.jobs = a.jobs;
+  mc.show_progress = !a.quiet;
+  const assembly::TrialShard shard = assembly::parse_trial_shard(a.shard);
+  mc.shard_index = shard.index;
+  mc.shard_count = shard.count;
+  return mc;
+}
+
+double scalar_or_nan(const assembly::TrialRecord& r, const char* key) {
+  const auto it = r.scalars.find(key);
+  return it == r.scalars.end() ? std::nan("") : it->second;
+}
+
+// The start of a trial's progress line: which trial, and how it ended (the bar alone says nothing
+// of why a trial failed).
+std::string trial_line(const assembly::TrialRecord& r) {
+  return "\ntrial " + std::to_string(r.index) + " (seed " + std::to_string(r.seed) +
+         "): " + (r.success ? "inserted" : "FAILED in " + r.stage + ": " + r.failure_reason);
+}
+
+// What the trials found, on stdout: the issue's figures, then the failures by stage and kind.
+void print_summary(const assembly::TrialsRun& run, const std::filesystem::path& out) {
+  const nlohmann::json s = assembly::trial_summary_json(run.trials, run.options);
+  std::cout << run.options.procedure << ": " << run.trials.size() << " trials";
+  if (!run.shard.whole()) std::cout << " (shard " << assembly::to_string(run.shard) << " of " << run.n << ")";
+  if (run.options.extra.contains("um_per_px")) std::cout << " at " << run.options.extra["um_per_px"].get<double>() << " um/px";
+  std::cout << ", success rate " << s["success_rate"] << "\n";
+  for (const auto& f : run.options.fields) std::cout << "  " << f.scalar << " " << s[f.scalar].dump() << "\n";
+  for (const auto& [stage, entry] : s["failures_by_stage"].items()) {
+    std::cout << "  failed in " << stage << ": " << entry["n"] << "\n";
+    for (const auto& [kind, count] : entry["kinds"].items()) std::cout << "    " << count << " x " << kind << "\n";
+  }
+  std::cout << "summary: " << (out / "summary.json").string() << ", report: " << (out / "report.html").string() << "\n";
+}
 
 // Each worker thread renders through an OpenGL context of its own (a context is current on one
 // thread at a time).
@@ -55,39 +110,34 @@ void run_align000_trials(const TrialsArgs& a) {
   options.procedure.save_snapshot_frames = false;
   options.initial_rotation_sigma_deg = a.rotation_sigma_deg;
   options.initial_position_sigma_mm = a.position_sigma_um / 1000.0;
-  // One bench as made (the master seed's cameras and stages), calibrated once as a lab would;
-  // each trial has its own parts, initial poses and noise.
-  options.bench_seed = a.seed;
+  // --same-bench: one bench as made (the master seed's cameras and stages), calibrated once as a
+  // lab would; each trial has its own parts, initial poses and noise. Otherwise every trial builds
+  // and calibrates the bench its seed makes.
+  if (a.same_bench) options.bench_seed = a.seed;
   options.check();
-  if (!a.quiet) std::cout << "align000: calibrating the Jacobians on the bench of seed " << a.seed << " ..." << std::endl;
-  assembly::Align000Calibration calibration;
-  {
+  assembly::MonteCarloOptions mc = monte_carlo_options(a, "align000 trials");
+  std::optional<assembly::Align000Calibration> calibration;
+  if (a.same_bench) {
+    if (!a.quiet) std::cout << "align000: calibrating the Jacobians on the bench of seed " << a.seed << " ..." << std::endl;
     assembly::Align000Trial first(base, a.seed, options, &worker_context());
     assembly::Align000Outcome outcome;
     if (!first.calibrate(outcome)) throw Error("align000 trials: " + outcome.reason);
     calibration = assembly::Align000Calibration::from_run(*first.calibration());
   }
-
-  assembly::MonteCarloOptions mc;
-  mc.trials = a.n;
-  mc.master_seed = a.seed;
-  mc.progress_label = "align000 trials";
-  mc.jobs = a.jobs;
-  // One line per trial as it ends (the bar alone says nothing of why a trial failed).
+  // One line per trial as it ends.
   mc.on_trial = [&](const assembly::TrialRecord& r) {
     if (a.quiet) return;
-    auto value = [&](const char* k) { return r.scalars.count(k) ? r.scalars.at(k) : std::nan(""); };
-    std::cerr << "\ntrial " << r.index << " (seed " << r.seed << "): " << (r.success ? "inserted" : "FAILED: " + r.failure_reason)
-              << "; orientation " << value("orientation_error_deg") << " deg, position " << value("position_error_um")
-              << " um, steps " << value("steps") << "\n";
+    std::cerr << trial_line(r) << "; orientation " << scalar_or_nan(r, "orientation_error_deg") << " deg, position "
+              << scalar_or_nan(r, "position_error_um") << " um, steps " << scalar_or_nan(r, "steps") << "\n";
   };
-  mc.show_progress = !a.quiet;
-  const auto trials = assembly::run_monte_carlo(
+  assembly::TrialsRun run;
+  run.trials = assembly::run_monte_carlo(
       [&](int index, std::uint64_t seed) {
         assembly::Align000Trial trial(base, seed, options, &worker_context());
+        if (!calibration) return assembly::to_trial_record(trial.run(), index);
         assembly::Align000Outcome outcome;
         try {
-          trial.align(calibration, outcome);
+          trial.align(*calibration, outcome);
         } catch (const std::exception& e) {
           outcome.success = false;
           outcome.reason = std::string("exception: ") + e.what();
@@ -96,7 +146,7 @@ void run_align000_trials(const TrialsArgs& a) {
       },
       mc);
 
-  assembly::TrialSummaryOptions so;
+  assembly::TrialSummaryOptions& so = run.options;
   so.title = "align000: Monte-Carlo trials of paper 000's alignment";
   so.procedure = "align000";
   so.fields = assembly::align000_summary_fields();
@@ -114,8 +164,11 @@ void run_align000_trials(const TrialsArgs& a) {
   so.min_success_rate = 1.0;
   so.extra = {{"seed", a.seed},
               {"bench", bench_file.string()},
-              {"calibration", "the Jacobians calibrated once, on the bench as made by the seed; each trial its own parts, "
-                              "initial poses and noise"},
+              {"bench_per_trial", !a.same_bench},
+              {"calibration", a.same_bench ? "the Jacobians calibrated once, on the bench as made by the seed; each trial "
+                                             "its own parts, initial poses and noise"
+                                           : "each trial its own bench as made by its seed (cameras, stages, parts, "
+                                             "noise), its Jacobians calibrated on it"},
               {"frames_per_cycle", options.procedure.frames_per_cycle},
               {"controller", a.controller},
               {"initial_rotation_sigma_deg", a.rotation_sigma_deg},
@@ -124,18 +177,16 @@ void run_align000_trials(const TrialsArgs& a) {
                {{"orientation_error_deg", "max over A's X, Y, Z of |B's rotation relative to A| (truth), end of position alignment"},
                 {"position_error_um", "max over A's X, Y of where B's axis crosses A's top face (truth)"},
                 {"steps", "control cycles of coarse + fine orientation + position alignment"}}}};
-  assembly::write_trials_report(a.out, trials, so);
-  const nlohmann::json s = assembly::trial_summary_json(trials, so);
-  std::cout << "align000: " << trials.size() << " trials, success rate " << s["success_rate"] << "\n"
-            << "  orientation_error_deg " << s["orientation_error_deg"].dump() << "\n"
-            << "  position_error_um " << s["position_error_um"].dump() << "\n"
-            << "  steps " << s["steps"].dump() << "\n"
-            << "summary: " << (a.out / "summary.json").string() << ", report: " << (a.out / "report.html").string() << "\n";
+  run.n = a.n;
+  run.shard = assembly::parse_trial_shard(a.shard);
+  assembly::write_trials_run(a.out, run);
+  print_summary(run, a.out);
 }
 
 // Paper 002's peg-in-hole on randomised simulated benches (assembly/peg002_trial.h): summary.json
 // with n, success_rate, registration_error_px {p50, p95}, lateral_error_um {p50, p95} (the peg's
-// tip against the hole axis when the insertion starts, true), and report.html.
+// tip against the hole axis when the insertion starts, true), and report.html. Each trial's
+// operator calibrates CCD-3 (Zhang from imaged boards, then the procedure's virtual camera).
 void run_peg002_trials(const TrialsArgs& a) {
   const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper002.json" : a.bench;
   const hw::BenchConfig base = hw::load_bench_config(bench_file);
@@ -143,20 +194,23 @@ void run_peg002_trials(const TrialsArgs& a) {
   options.um_per_px = a.um_per_px;
   options.calibration_target_model = default_asset_dir() / "models" / "chessboard.glb";
   options.procedure.save_frames = false;
+  if (a.same_bench) options.bench_seed = a.seed;
   options.check();
-  assembly::MonteCarloOptions mc;
-  mc.trials = a.n;
-  mc.master_seed = a.seed;
-  mc.progress_label = "peg002 trials";
-  mc.jobs = a.jobs;
-  mc.show_progress = !a.quiet;
-  const auto trials = assembly::run_monte_carlo(
+  assembly::MonteCarloOptions mc = monte_carlo_options(a, "peg002 trials");
+  mc.on_trial = [&](const assembly::TrialRecord& r) {
+    if (a.quiet) return;
+    std::cerr << trial_line(r) << "; lateral " << scalar_or_nan(r, "lateral_error_um") << " um (predicted "
+              << scalar_or_nan(r, "predicted_lateral_um") << "), registration " << scalar_or_nan(r, "registration_error_px")
+              << " px\n";
+  };
+  assembly::TrialsRun run;
+  run.trials = assembly::run_monte_carlo(
       [&](int index, std::uint64_t seed) {
         assembly::Peg002Trial trial(base, seed, options, &worker_context());
         return assembly::to_trial_record(trial.run(), index);
       },
       mc);
-  assembly::TrialSummaryOptions so;
+  assembly::TrialSummaryOptions& so = run.options;
   so.title = "peg002: Monte-Carlo trials of paper 002's peg-in-hole";
   so.procedure = "peg002";
   so.fields = assembly::peg002_summary_fields();
@@ -168,6 +222,7 @@ void run_peg002_trials(const TrialsArgs& a) {
   so.min_success_rate = 1.0;
   so.extra = {{"seed", a.seed},
               {"bench", bench_file.string()},
+              {"bench_per_trial", !a.same_bench},
               {"um_per_px", a.um_per_px},
               {"definitions",
                {{"registration_error_px", "mean over the rod's and block's feature points of |calibrated projection of the "
@@ -175,12 +230,19 @@ void run_peg002_trials(const TrialsArgs& a) {
                 {"lateral_error_um", "distance of the peg's true tip from the true hole axis when the insertion starts "
                                      "(or when the procedure stopped in phase 3)"},
                 {"success", "the peg inserted without a contact (a no-go counts as a failure)"}}}};
-  assembly::write_trials_report(a.out, trials, so);
-  const nlohmann::json s = assembly::trial_summary_json(trials, so);
-  std::cout << "peg002: " << trials.size() << " trials at " << a.um_per_px << " um/px, success rate " << s["success_rate"]
-            << "\n  registration_error_px " << s["registration_error_px"].dump() << "\n  lateral_error_um "
-            << s["lateral_error_um"].dump() << "\nsummary: " << (a.out / "summary.json").string()
-            << ", report: " << (a.out / "report.html").string() << "\n";
+  run.n = a.n;
+  run.shard = assembly::parse_trial_shard(a.shard);
+  assembly::write_trials_run(a.out, run);
+  print_summary(run, a.out);
+}
+
+void merge_trials(const MergeArgs& a) {
+  std::vector<assembly::TrialsRun> shards;
+  for (const auto& dir : a.dirs) shards.push_back(assembly::read_trials_run(dir));
+  const assembly::TrialsRun whole = assembly::merge_trial_runs(shards);
+  assembly::write_trials_run(a.out, whole);
+  if (!a.quiet) std::cout << "merged " << shards.size() << " shard(s) of " << whole.n << " trials\n";
+  print_summary(whole, a.out);
 }
 
 }  // namespace
@@ -194,7 +256,8 @@ void add_trials_command(CLI::App& app) {
   cmd->add_option("--n", args->n, "Number of trials")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--seed", args->seed, "Master seed (trial k uses a seed derived from it and k)")->capture_default_str();
   cmd->add_option("--bench", args->bench, "Bench file (default: assets/benches/paper000.json; paper002.json for peg002)");
-  cmd->add_option("--out", args->out, "Output folder")->required();
+  // Required unless merging (checked in the callback: a subcommand's parent checks its own).
+  cmd->add_option("--out", args->out, "Output folder (required)");
   cmd->add_option("--controller", args->controller, "align000's controllers: fast or paper")
       ->check(CLI::IsMember({"fast", "paper"}))
       ->capture_default_str();
@@ -208,8 +271,27 @@ void add_trials_command(CLI::App& app) {
   cmd->add_option("--jobs", args->jobs, "Trials run at once, each on its own thread and OpenGL context")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
+  cmd->add_flag("--same-bench", args->same_bench,
+                "One bench as made (the master seed's) for every trial, calibrated once; only parts, poses and noise vary");
+  cmd->add_option("--shard", args->shard,
+                  "K/N: run every N-th trial from the K-th (1 <= K <= N), with the seeds of the whole run; join the "
+                  "folders with `loupe trials merge`")
+      ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
-  cmd->callback([args] {
+
+  auto merge_args = std::make_shared<MergeArgs>();
+  CLI::App* merge = cmd->add_subcommand("merge", "Join the folders of a run's shards (--shard K/N) into the whole run's");
+  merge->add_option("dirs", merge_args->dirs, "The shards' output folders (each holds trials.json)")
+      ->required()
+      ->check(CLI::ExistingPath);
+  merge->add_option("--out", merge_args->out, "Output folder of the whole run")->required();
+  merge->add_flag("--quiet", merge_args->quiet, "Only the summary");
+  merge->callback([merge_args] { merge_trials(*merge_args); });
+
+  cmd->callback([args, merge] {
+    if (merge->parsed()) return;
+    if (args->out.empty()) throw CLI::RequiredError("--out");
+    assembly::parse_trial_shard(args->shard);  // a bad shard is refused before anything runs
     if (args->procedure == "peg002") {
       run_peg002_trials(*args);
       return;

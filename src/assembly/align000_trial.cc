@@ -65,6 +65,7 @@ TrialRecord to_trial_record(const Align000Outcome& o, int index) {
   r.seed = o.seed;
   r.success = o.success;
   r.failure_reason = o.success ? "" : (o.reason.empty() ? "failed" : o.reason);
+  r.stage = o.stage;
   if (o.final_error) {
     const AlignmentError& e = *o.final_error;
     r.scalars["orientation_error_deg"] = e.orientation_error_deg();

@@ -56,14 +56,22 @@ std::vector<TrialRecord> run_monte_carlo(const TrialFunction& trial, const Monte
   if (options.trials < 0) throw Error("monte carlo: trials = " + std::to_string(options.trials) + " (must be >= 0)");
   if (!trial) throw Error("monte carlo: no trial function");
   if (options.jobs < 1) throw Error("monte carlo: jobs = " + std::to_string(options.jobs) + " (must be >= 1)");
+  if (options.shard_count < 1 || options.shard_index < 0 || options.shard_index >= options.shard_count) {
+    throw Error("monte carlo: shard " + std::to_string(options.shard_index) + " of " +
+                std::to_string(options.shard_count) + " (must be 0 <= shard < count)");
+  }
+  std::vector<int> indices;
+  for (int i = options.shard_index; i < options.trials; i += options.shard_count) indices.push_back(i);
+  const int n = static_cast<int>(indices.size());
   std::unique_ptr<ProgressBar> bar;
-  if (options.show_progress) bar = std::make_unique<ProgressBar>(options.progress_label, options.trials);
-  std::vector<TrialRecord> records(static_cast<std::size_t>(options.trials));
+  if (options.show_progress) bar = std::make_unique<ProgressBar>(options.progress_label, n);
+  std::vector<TrialRecord> records(indices.size());
   std::mutex done_mutex;  // the bar, on_trial and the failure count
   int failures = 0;
   std::atomic<int> next{0};
   auto work = [&] {
-    for (int i = next++; i < options.trials; i = next++) {
+    for (int k = next++; k < n; k = next++) {
+      const int i = indices[static_cast<std::size_t>(k)];
       TrialRecord record = run_one(trial, i, trial_seed(options.master_seed, i));
       const std::lock_guard<std::mutex> lock(done_mutex);
       if (!record.success) {
@@ -71,11 +79,11 @@ std::vector<TrialRecord> run_monte_carlo(const TrialFunction& trial, const Monte
         LOUPE_LOG(kDebug, "trial " << i << " (seed " << record.seed << ") failed: " << record.failure_reason);
       }
       if (options.on_trial) options.on_trial(record);
-      records[static_cast<std::size_t>(i)] = std::move(record);
+      records[static_cast<std::size_t>(k)] = std::move(record);
       if (bar) bar->advance(1, failures > 0 ? std::to_string(failures) + " failed" : "");
     }
   };
-  const int workers = std::min(options.jobs, std::max(options.trials, 1));
+  const int workers = std::min(options.jobs, std::max(n, 1));
   if (workers == 1) {
     work();
   } else {

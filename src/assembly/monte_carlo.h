@@ -31,13 +31,18 @@ struct MonteCarloOptions {
   // Trials run on this many threads at once. With more than one the trial function must be safe
   // to call from several threads (each trial its own bench; an OpenGL context per thread).
   int jobs = 1;
+  // Run only every shard_count-th trial from shard_index (0-based): trial i runs when
+  // i % shard_count == shard_index, with the seed it has in the whole run, so that shards run on
+  // other machines join into the whole run (assembly/trial_shards.h).
+  int shard_index = 0;
+  int shard_count = 1;
 };
 
-// Runs trials 0 .. trials-1 (in order with one job; records in index order always: the result
-// does not depend on jobs). Each record's index and seed are set by the runner (the
-// function's values are overwritten). A trial that throws gives a failed record whose reason is
-// "exception: <what>"; a failed record without a reason gets "failed (no reason given)". Throws
-// loupe::Error for trials < 0 or an empty function.
+// Runs trials 0 .. trials-1, or the shard's among them (in order with one job; records in index
+// order always: the result does not depend on jobs). Each record's index and seed are set by the
+// runner (the function's values are overwritten). A trial that throws gives a failed record whose
+// reason is "exception: <what>"; a failed record without a reason gets "failed (no reason given)".
+// Throws loupe::Error for trials < 0, an empty function or a shard outside 0 <= index < count.
 std::vector<TrialRecord> run_monte_carlo(const TrialFunction& trial, const MonteCarloOptions& options);
 
 }  // namespace loupe::assembly

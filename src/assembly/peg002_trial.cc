@@ -21,9 +21,13 @@ void Peg002TrialOptions::check() const {
   procedure.check();
 }
 
-hw::BenchConfig peg002_trial_bench(const hw::BenchConfig& base, std::uint64_t seed) {
+hw::BenchConfig peg002_trial_bench(const hw::BenchConfig& base, std::uint64_t seed, const Peg002TrialOptions& options) {
   hw::BenchConfig c = base;
   c.seed = seed;
+  if (options.bench_seed) {
+    c.seed = *options.bench_seed;
+    c.truth.part_seed = seed % (std::uint64_t{1} << 53);  // bench files take seeds below 2^53
+  }
   std::uint64_t k = 0;
   for (auto& cam : c.cameras) {
     if (cam.imaging.is_null()) cam.imaging = nlohmann::json::object();
@@ -69,6 +73,7 @@ TrialRecord to_trial_record(const Peg002Outcome& o, int index) {
   r.seed = o.seed;
   r.success = o.success;
   r.failure_reason = o.success ? "" : (o.reason.empty() ? "failed" : o.reason);
+  r.stage = o.stage;
   if (o.registration_error_px) r.scalars["registration_error_px"] = *o.registration_error_px;
   if (o.at_insertion) r.scalars["lateral_error_um"] = 1000 * o.at_insertion->lateral_mm();
   if (o.predicted_lateral_um) r.scalars["predicted_lateral_um"] = *o.predicted_lateral_um;
@@ -85,7 +90,7 @@ TrialRecord to_trial_record(const Peg002Outcome& o, int index) {
 
 Peg002Trial::Peg002Trial(const hw::BenchConfig& base, std::uint64_t seed, const Peg002TrialOptions& options,
                          GlContext* context, Session* session)
-    : config_(peg002_trial_bench(base, seed)), seed_(seed), options_(options), session_(session) {
+    : config_(peg002_trial_bench(base, seed, options)), seed_(seed), options_(options), session_(session) {
   options_.check();
   bench_ = std::make_unique<hw::SimulatedBench>(config_, context);
   bench_->set_zoom(options_.procedure.ccd3, options_.zoom());

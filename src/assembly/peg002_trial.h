@@ -34,14 +34,20 @@ struct Peg002TrialOptions {
   // Required by calibration() (and so by run()).
   std::filesystem::path calibration_target_model;
   Peg002Options procedure;
+  // Set: the bench as made (cameras, stages) comes from this seed and the trial's seed makes only
+  // its parts (truth.part_seed), feeding position and noise (loupe trials --same-bench). Unset:
+  // the trial's seed makes the whole bench.
+  std::optional<std::uint64_t> bench_seed;
   int max_procedure_steps = 60;  // step() calls before the trial is called stuck
   // The zoom that gives um_per_px (CCD-3 images 4 um/px at its 60 mm working distance at zoom 1).
   double zoom() const { return 4.0 / um_per_px; }
   void check() const;  // throws loupe::Error naming the bad option
 };
 
-// The bench of trial `seed`: `base` with its seed and each camera's noise seed replaced.
-hw::BenchConfig peg002_trial_bench(const hw::BenchConfig& base, std::uint64_t seed);
+// The bench of trial `seed`: `base` with its seed (or options.bench_seed, and `seed` as its part
+// seed) and each camera's noise seed replaced.
+hw::BenchConfig peg002_trial_bench(const hw::BenchConfig& base, std::uint64_t seed,
+                                   const Peg002TrialOptions& options = {});
 
 struct Peg002Outcome {
   std::uint64_t seed = 0;

@@ -1,6 +1,7 @@
 #include "assembly/trial_statistics.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -47,7 +48,62 @@ nlohmann::json to_json(const TrialRecord& t) {
   for (const auto& [k, v] : t.scalars) scalars[k] = number_or_null(v);
   nlohmann::json j = {{"index", t.index}, {"seed", t.seed}, {"success", t.success}, {"scalars", scalars}};
   if (!t.failure_reason.empty()) j["failure_reason"] = t.failure_reason;
+  if (!t.stage.empty()) j["stage"] = t.stage;
   return j;
+}
+
+TrialRecord trial_record_from_json(const JsonNode& j) {
+  TrialRecord t;
+  t.index = j.at("index").as_int();
+  if (t.index < 0) j.at("index").fail("a trial's index must be >= 0");
+  const JsonNode seed = j.at("seed");
+  if (!seed.raw().is_number_unsigned()) seed.fail("expected an unsigned integer (a trial's seed)");
+  t.seed = seed.raw().get<std::uint64_t>();
+  t.success = j.at("success").as_bool();
+  t.failure_reason = j.get_string("failure_reason", "");
+  t.stage = j.get_string("stage", "");
+  const JsonNode scalars = j.at("scalars");
+  for (const std::string& k : scalars.keys()) {
+    const JsonNode v = scalars.at(k);
+    t.scalars[k] = v.raw().is_null() ? kNaN : v.as_double();
+  }
+  return t;
+}
+
+std::string failure_kind(const std::string& reason) {
+  // The details in parentheses are the measurement's, not the kind's: " (...)" groups go (to the
+  // end when one is not closed).
+  std::string text;
+  int depth = 0;
+  for (std::size_t i = 0; i < reason.size(); ++i) {
+    if (depth == 0 && reason[i] == ' ' && i + 1 < reason.size() && reason[i + 1] == '(') continue;
+    if (reason[i] == '(' && (depth > 0 || (i > 0 && reason[i - 1] == ' '))) ++depth;
+    if (depth == 0) text += reason[i];
+    if (reason[i] == ')' && depth > 0) --depth;
+  }
+  auto digit = [&](std::size_t i) { return i < text.size() && std::isdigit(static_cast<unsigned char>(text[i])); };
+  auto name_char = [&](std::size_t i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    return std::isalnum(c) || c == '_' || c == '-';
+  };
+  std::string out;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const bool number_starts = digit(i) || (text[i] == '.' && digit(i + 1));
+    if (!number_starts || (i > 0 && name_char(i - 1) && !(text[i - 1] == '-' && (i < 2 || text[i - 2] == ' ')))) {
+      out += text[i++];
+      continue;
+    }
+    if (i > 0 && text[i - 1] == '-') out.pop_back();  // a sign, not a name's hyphen
+    while (digit(i) || (i < text.size() && text[i] == '.')) ++i;
+    if (i < text.size() && (text[i] == 'e' || text[i] == 'E') &&
+        (digit(i + 1) || ((text[i + 1] == '-' || text[i + 1] == '+') && digit(i + 2)))) {
+      i += 2;
+      while (digit(i)) ++i;
+    }
+    out += '#';
+  }
+  return out;
 }
 
 double percentile(std::vector<double> values, double p) {
@@ -141,6 +197,19 @@ nlohmann::json trial_summary_json(const std::vector<TrialRecord>& trials, const 
   }
   j["failures"] = failures;
   j["failure_reasons"] = reasons;
+  std::map<std::string, std::map<std::string, int>> kinds_by_stage;
+  for (const auto& t : trials) {
+    if (t.success) continue;
+    const std::string kind = failure_kind(t.failure_reason.empty() ? "(no reason given)" : t.failure_reason);
+    ++kinds_by_stage[t.stage.empty() ? "(no stage given)" : t.stage][kind];
+  }
+  nlohmann::json by_stage = nlohmann::json::object();
+  for (const auto& [stage, kinds] : kinds_by_stage) {
+    int n = 0;
+    for (const auto& [kind, count] : kinds) n += count;
+    by_stage[stage] = {{"n", n}, {"kinds", kinds}};
+  }
+  j["failures_by_stage"] = by_stage;
   if (options.include_trials) {
     nlohmann::json all = nlohmann::json::array();
     for (const auto& t : trials) all.push_back(to_json(t));
@@ -218,9 +287,20 @@ void write_trials_report(const std::filesystem::path& dir, const std::vector<Tri
   }
   if (!failed.empty()) {
     report.heading("Failures");
+    HtmlTable kinds;
+    kinds.caption = "By stage and kind (numbers in the reasons left out)";
+    kinds.header = {"stage", "kind", "trials"};
+    for (const auto& [stage, entry] : summary["failures_by_stage"].items()) {
+      for (const auto& [kind, count] : entry["kinds"].items()) {
+        kinds.rows.push_back({stage, kind, std::to_string(count.get<int>())});
+      }
+    }
+    report.table(kinds);
     HtmlTable ft;
-    ft.header = {"trial", "seed", "reason"};
-    for (const auto* t : failed) ft.rows.push_back({std::to_string(t->index), std::to_string(t->seed), t->failure_reason});
+    ft.header = {"trial", "seed", "stage", "reason"};
+    for (const auto* t : failed) {
+      ft.rows.push_back({std::to_string(t->index), std::to_string(t->seed), t->stage, t->failure_reason});
+    }
     report.table(ft);
   }
 

@@ -17,6 +17,10 @@
 #include <string>
 #include <vector>
 
+namespace loupe {
+class JsonNode;
+}
+
 namespace loupe::assembly {
 
 struct TrialRecord {
@@ -24,12 +28,23 @@ struct TrialRecord {
   std::uint64_t seed = 0;
   bool success = false;
   std::string failure_reason;  // empty when it succeeded
+  std::string stage;           // the stage the trial ended in (where it failed, when it failed)
   // Named results with their units in the name: "orientation_error_deg", "steps", ... A failed
   // trial may have some (its errors at the moment it stopped) or none.
   std::map<std::string, double> scalars;
 };
 
 nlohmann::json to_json(const TrialRecord& trial);
+// The record to_json wrote (a null scalar reads back as NaN). Throws loupe::Error naming the file,
+// the key and what is missing or of the wrong type.
+TrialRecord trial_record_from_json(const JsonNode& j);
+
+// A failure's reason with its measured numbers replaced by "#" and its parenthesised details
+// dropped, so that failures of one kind count together: "could not locate A in C3: 1 of 2
+// predicted lines agree (L_3a4: 1 edges, ...)" -> "could not locate A in C3: # of # predicted
+// lines agree"; "motion fault (insert): contact" -> "motion fault: contact". Numbers that are part
+// of a name (C3, L_3a4, CCD-3) are kept.
+std::string failure_kind(const std::string& reason);
 
 // The p-th percentile (0 <= p <= 100, type 7 above) of the finite values; NaN when there are none.
 // Throws loupe::Error for p outside [0, 100].
@@ -68,7 +83,8 @@ std::vector<SummaryField> peg002_summary_fields();
 // Throws loupe::Error naming an unknown statistic.
 double trial_statistic(const std::vector<TrialRecord>& trials, const std::string& scalar, const std::string& stat);
 
-// {"n": ..., "success_rate": ..., "<scalar>": {"<stat>": ...}, ..., "failures": [...], ...}.
+// {"n": ..., "success_rate": ..., "<scalar>": {"<stat>": ...}, ..., "failures": [...],
+// "failures_by_stage": {"<stage>": {"n": ..., "kinds": {"<failure_kind>": count}}}, ...}.
 // A statistic with no finite value is null.
 nlohmann::json trial_summary_json(const std::vector<TrialRecord>& trials, const TrialSummaryOptions& options);
 

@@ -43,22 +43,51 @@ TEST(Peg002Cli, RunInsertsThePegAndReports) {
   fs::remove_all(out);
 }
 
-TEST(Peg002Cli, TrialsWriteTheIssuesSummary) {
+// Two shards of a run of two trials, each on its own bench, then merged as a lab's batch
+// scheduler would (the merge is shown equal to the unsharded run in tests/assembly/trial_shards_test.cc).
+TEST(Peg002Cli, TrialsInTwoShardsMergeIntoTheIssuesSummary) {
   const fs::path out = fs::temp_directory_path() / ("loupe_peg002_trials_cli_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  const auto r = testing::run_loupe("trials --procedure peg002 --n 2 --seed 5 --um-per-px 5 --quiet --out '" + out.string() + "'");
+  std::vector<nlohmann::json> shard_trials;
+  for (int k = 1; k <= 2; ++k) {
+    const fs::path dir = out / ("shard" + std::to_string(k));
+    const auto r = testing::run_loupe("trials --procedure peg002 --n 2 --seed 5 --um-per-px 5 --quiet --shard " +
+                                      std::to_string(k) + "/2 --out '" + dir.string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("peg002: 1 trials (shard " + std::to_string(k) + "/2 of 2) at 5 um/px"));
+    const nlohmann::json s = read_json(dir / "summary.json");
+    EXPECT_EQ(s["n"].get<int>(), 1);
+    EXPECT_EQ(s["shard"], std::to_string(k) + "/2");
+    EXPECT_TRUE(s["bench_per_trial"].get<bool>());
+    ASSERT_EQ(s["trials"].size(), 1u);
+    EXPECT_EQ(s["trials"][0]["index"].get<int>(), k - 1);
+    shard_trials.push_back(s["trials"][0]);
+  }
+  auto r = testing::run_loupe("trials merge '" + (out / "shard1").string() + "' --out '" + (out / "all").string() + "'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("missing shard 2/2"));
+  EXPECT_FALSE(fs::exists(out / "all" / "summary.json"));
+  r = testing::run_loupe("trials merge '" + (out / "shard2").string() + "' '" + (out / "shard1").string() + "' --out '" +
+                         (out / "all").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const nlohmann::json s = read_json(out / "summary.json");
+  EXPECT_THAT(r.output, HasSubstr("peg002: 2 trials at 5 um/px"));
+  const nlohmann::json s = read_json(out / "all" / "summary.json");
   EXPECT_EQ(s["procedure"], "peg002");
   EXPECT_EQ(s["n"].get<int>(), 2);
+  EXPECT_FALSE(s.contains("shard"));
   EXPECT_EQ(s["um_per_px"].get<double>(), 5.0);
   EXPECT_TRUE(s["success_rate"].is_number());
+  EXPECT_TRUE(s["failures_by_stage"].is_object());
   for (const char* key : {"registration_error_px", "lateral_error_um"}) {
     ASSERT_TRUE(s.contains(key)) << key;
     EXPECT_TRUE(s[key].contains("p50")) << key;
     EXPECT_TRUE(s[key].contains("p95")) << key;
   }
-  EXPECT_TRUE(fs::exists(out / "report.html"));
+  ASSERT_EQ(s["trials"].size(), 2u);
+  EXPECT_EQ(s["trials"][0], shard_trials[0]);
+  EXPECT_EQ(s["trials"][1], shard_trials[1]);
+  EXPECT_NE(s["trials"][0]["seed"], s["trials"][1]["seed"]);
+  EXPECT_TRUE(fs::exists(out / "all" / "report.html"));
   fs::remove_all(out);
 }
 

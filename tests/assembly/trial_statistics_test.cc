@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/json_reader.h"
 
 namespace loupe::assembly {
 namespace {
@@ -120,6 +121,69 @@ TEST(TrialStatistics, ThePeg002SummaryHasTheIssuesKeys) {
   EXPECT_NEAR(j["lateral_error_um"]["p95"].get<double>(), 5.0 + 0.85 * 7.0, 1e-12);
   EXPECT_FALSE(j.contains("trials"));
   EXPECT_FALSE(j.contains("orientation_error_deg"));
+}
+
+TEST(TrialStatistics, FailuresCountByStageAndKindWithTheirNumbersLeftOut) {
+  EXPECT_EQ(failure_kind("measure A: missing features: could not locate A in C3: 1 of 2 predicted lines of C3 agree on a "
+                         "shift (need 2; L_3a4: 1 edges, nearest 17 px off)"),
+            "measure A: missing features: could not locate A in C3: # of # predicted lines of C3 agree on a shift");
+  EXPECT_EQ(failure_kind("coarse orientation did not converge below 0.03 deg within 25 cycles"),
+            "coarse orientation did not converge below # deg within # cycles");
+  EXPECT_EQ(failure_kind("CCD-3 moved -1.5e-3 mm, x=4, .5 px"), "CCD-3 moved # mm, x=#, # px");
+  EXPECT_EQ(failure_kind("motion fault (insert along Y): contact: peg 'peg' touches 'rod': 17.4 um off (hole 50 um)"),
+            "motion fault: contact: peg 'peg' touches 'rod': # um off");
+  EXPECT_EQ(failure_kind("lost (of (nested) groups) A (cut short"), "lost A");
+  EXPECT_EQ(failure_kind(""), "");
+  std::vector<TrialRecord> trials(5);
+  const char* stages[] = {"coarse orientation", "measure", "coarse orientation", "", "done"};
+  const char* reasons[] = {"did not converge within 25 cycles", "lost A in C3", "did not converge within 30 cycles",
+                           "", ""};
+  for (int i = 0; i < 5; ++i) {
+    trials[i].index = i;
+    trials[i].success = i == 4;
+    trials[i].stage = stages[i];
+    trials[i].failure_reason = reasons[i];
+  }
+  const nlohmann::json j = trial_summary_json(trials, {});
+  const nlohmann::json& by = j["failures_by_stage"];
+  ASSERT_EQ(by.size(), 3u) << by.dump();
+  EXPECT_EQ(by["coarse orientation"]["n"], 2);
+  EXPECT_EQ(by["coarse orientation"]["kinds"]["did not converge within # cycles"], 2);
+  EXPECT_EQ(by["measure"]["kinds"]["lost A in C3"], 1);
+  EXPECT_EQ(by["(no stage given)"]["kinds"]["(no reason given)"], 1);
+  EXPECT_FALSE(by.contains("done"));
+}
+
+TEST(TrialStatistics, ARecordReadsBackAsWrittenAndABadOneIsNamed) {
+  TrialRecord t;
+  t.index = 17;
+  t.seed = 0xFEDCBA9876543210ull;  // all 64 bits
+  t.success = false;
+  t.failure_reason = "lost A";
+  t.stage = "position alignment";
+  t.scalars = {{"position_error_um", 1.0 / 3.0}, {"steps", 12}, {"missing", std::nan("")}};
+  const nlohmann::json written = nlohmann::json::parse(to_json(t).dump());
+  const TrialRecord back = trial_record_from_json(JsonNode(written, "trials.json", "trials[0]"));
+  EXPECT_EQ(back.index, 17);
+  EXPECT_EQ(back.seed, t.seed);
+  EXPECT_FALSE(back.success);
+  EXPECT_EQ(back.failure_reason, "lost A");
+  EXPECT_EQ(back.stage, "position alignment");
+  EXPECT_EQ(back.scalars.at("position_error_um"), 1.0 / 3.0);  // bit for bit through the text
+  EXPECT_EQ(back.scalars.at("steps"), 12.0);
+  EXPECT_TRUE(std::isnan(back.scalars.at("missing")));
+  EXPECT_EQ(to_json(back), to_json(t));
+  nlohmann::json bad = written;
+  bad["seed"] = -3;
+  try {
+    trial_record_from_json(JsonNode(bad, "trials.json", "trials[0]"));
+    FAIL() << "a negative seed was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("trials[0].seed"), std::string::npos) << e.what();
+  }
+  bad = written;
+  bad.erase("scalars");
+  EXPECT_THROW(trial_record_from_json(JsonNode(bad, "trials.json", "trials[0]")), Error);
 }
 
 TEST(TrialStatistics, StatisticNamesAreCheckedAndEmptyOnesAreNull) {

@@ -98,13 +98,17 @@ TEST_P(Peg002SerialFault, FailsNamingThePortStopsTheOthersAndKeepsTheSession) {
     EXPECT_THAT(p.reason(), HasSubstr(c.reason)) << p.reason();
     // Every other controller stopped its axes; the faulty one did when it still listened.
     for (const auto& [other, axes] : serial.ports()) {
-      if (other != port) EXPECT_FALSE(serial.controller(axes.front()).busy()) << other;
+      if (other != port) {
+        EXPECT_FALSE(serial.controller(axes.front()).busy()) << other;
+      }
     }
     EXPECT_LT(serial.controller("fc1").positions_pulses()[0], 500);
     // The jaws (0.5 um a pulse) stopped where they were, at 0.08 mm, or, with the line cut, run
     // on towards the opening they were sent to: nothing on this side of the cable stops them.
     EXPECT_EQ(serial.controller("jaws").busy(), !c.jaws_stopped);
-    if (c.jaws_stopped) EXPECT_EQ(serial.controller("jaws").positions_pulses()[0], 160);
+    if (c.jaws_stopped) {
+      EXPECT_EQ(serial.controller("jaws").positions_pulses()[0], 160);
+    }
     session.close();
   }
   // The session reads to its last record, which says why, and a report can be made from it.
