@@ -99,7 +99,7 @@ void stage(benchmark::State& state, std::string bench, std::string camera, std::
     autofocus.focus_distance_mm.reset();
     const ImageFormer af(truth, autofocus);
     for (auto _ : state) benchmark::DoNotOptimize(af.focus_mm(r));
-  } else if (which == "blur") {
+  } else if (which == "blur" || which == "blur_same_surface") {
     const cv::Mat light = former.radiance(r);
     const DefocusModel model = defocus_model(truth, o, former.focus_mm(r));
     cv::Mat coc(light.size(), CV_32FC1, cv::Scalar(0));
@@ -108,6 +108,7 @@ void stage(benchmark::State& state, std::string bench, std::string camera, std::
         if (r.mask.at<std::uint8_t>(y, x)) coc.at<float>(y, x) = static_cast<float>(model.signed_coc_px(r.depth_mm.at<float>(y, x)));
     DefocusBlurOptions blur = o.blur;
     blur.in_focus_sigma_px = model.in_focus_sigma_px;
+    if (which == "blur_same_surface") blur.same_surface_levels = 3;  // silhouettes where a thin lens puts them
     const float background = static_cast<float>(
         o.illumination == Illumination::kBackLight ? o.back_light_level : o.background_level);
     benchmark::DoNotOptimize(defocus_blur(light, coc, r.mask, background, blur, r.coverage).data);
@@ -129,7 +130,7 @@ void register_all() {
           ->Unit(benchmark::kMillisecond)->UseRealTime();
       benchmark::RegisterBenchmark(("BM_Form/" + id).c_str(), form, bench, camera)
           ->Unit(benchmark::kMillisecond)->UseRealTime();
-      for (const char* s : {"radiance", "autofocus", "blur", "sensor"})
+      for (const char* s : {"radiance", "autofocus", "blur", "blur_same_surface", "sensor"})
         benchmark::RegisterBenchmark(("BM_Stage/" + std::string(s) + "/" + id).c_str(), stage, bench, camera, s)
             ->Unit(benchmark::kMillisecond)->UseRealTime();
     }

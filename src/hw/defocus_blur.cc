@@ -82,9 +82,11 @@ void smooth_pair(const cv::Mat& a, const cv::Mat& b, cv::Mat& a_out, cv::Mat& b_
 // Full-frame work images, kept between calls: fresh 20 MB buffers per layer cost more in page
 // faults than the blur itself.
 struct Workspace {
-  cv::Mat m, n, ml, a, p, d, dl, ba, bp, weight, bin, ones;
+  cv::Mat m, n, ns, ml, a, p, c, q, d, dl, ba, bp, bc, bq, weight, bin, ones, cont, cont_radiance, cont_sigma, uncovered;
   void ensure(cv::Size size) {
-    for (cv::Mat* x : {&m, &n, &ml, &a, &p, &d, &dl, &ba, &bp, &weight}) x->create(size, CV_32FC1);
+    for (cv::Mat* x : {&m, &n, &ns, &ml, &a, &p, &c, &q, &d, &dl, &ba, &bp, &bc, &bq, &weight, &cont, &cont_radiance, &cont_sigma,
+                       &uncovered})
+      x->create(size, CV_32FC1);
     bin.create(size, CV_16SC1);
   }
   const cv::Mat& ones_of(cv::Size size) {
@@ -92,6 +94,64 @@ struct Workspace {
     return ones;
   }
 };
+
+// The frame being composited, back to front: its radiance, and how much of each pixel is the
+// continuation of a farther layer of the same surface behind nearer pixels (coverage and
+// premultiplied radiance). The continuation hides the seams between levels; where a nearer layer
+// of that surface comes, it takes the continuation's place before it hides anything (a surface
+// does not hide itself: a thin lens spreads each of its points alone), and what no layer took is
+// dropped off the parts at the end. Without that, a silhouette came out about half a sigma
+// outwards: the continuation and the nearer layer, each blurred across it, covered 1 - (1 - a)^2.
+struct Composite {
+  cv::Mat out, cont, cont_radiance;
+  cv::Mat cont_sigma;  // the continuation's blur sigma times its coverage
+  cv::Mat uncovered;   // the fraction of each pixel where the background shows
+  float sigma = 0.0f;  // the blur of the layer being laid
+  float background = 0.0f;
+  bool continued = false;  // some layer laid same-surface continuation (cont, cont_radiance in use)
+};
+
+// One row of the composite's continuation, from one column on.
+struct ContinuedRow {
+  float *C, *Q, *S, *U;  // continuation coverage, radiance, sigma times coverage; uncovered
+  ContinuedRow(Composite& comp, int y, int x0)
+      : C(comp.cont.ptr<float>(y) + x0),
+        Q(comp.cont_radiance.ptr<float>(y) + x0),
+        S(comp.cont_sigma.ptr<float>(y) + x0),
+        U(comp.uncovered.ptr<float>(y) + x0) {}
+};
+
+// A layer of coverage a and premultiplied radiance p, and c and q more of its own same-surface
+// continuation, over pixel x of the composite (o, row).
+inline void lay_pixel(float a, float p, float c, float q, const Composite& comp, float& o, const ContinuedRow& row,
+                      int x) {
+  float &C = row.C[x], &Q = row.Q[x], &S = row.S[x], &U = row.U[x];
+  a = std::min(a + c, 1.0f), p += q;
+  // The part of the layer that takes the continuation's place; where its surface is there, the
+  // rest first covers what the background showed through (one surface does not hide itself),
+  // and only what is left of it hides the rest of the pixel.
+  const float c0 = C;
+  const float r = std::min(a, c0);
+  const float f = std::min(1.0f, 20.0f * c0) * std::min(a - r, U);
+  const float keep = std::min(1.0f, (1.0f - a) / std::max(1.0f - c0 - f, 1e-6f));
+  const float k = r / std::max(c0, 1e-30f);
+  o -= k * Q + f * comp.background, Q -= k * Q, S -= k * S, C -= r, U -= f;
+  o = p + keep * o, C = c + keep * C, Q = q + keep * Q, S = comp.sigma * c + keep * S, U = keep * U;
+}
+
+// Row pointers into a layer's blurred images (c, q null: the layer has no continuation) and the
+// composite's, n pixels from the same column.
+struct LayerRow {
+  const float *a, *p, *c, *q;
+};
+void lay_row(const LayerRow& l, int n, float* o, Composite& comp, int y, int x0) {
+  if (!comp.continued) {
+    for (int x = 0; x < n; ++x) o[x] = l.p[x] + (1.0f - std::min(l.a[x], 1.0f)) * o[x];
+    return;
+  }
+  const ContinuedRow row(comp, y, x0);
+  for (int x = 0; x < n; ++x) lay_pixel(l.a[x], l.p[x], l.c ? l.c[x] : 0.0f, l.q ? l.q[x] : 0.0f, comp, o[x], row, x);
+}
 
 // A layer near focus (blurred at full resolution) often covers a few per cent of its work area:
 // its blur and compositing run only on the tiles of kTile x kTile pixels where it is non-zero and
@@ -102,11 +162,18 @@ struct Workspace {
 // reference test compares against frames made before).
 constexpr int kTileShift = 5, kTile = 1 << kTileShift;
 
-// The layer (a, p over roi) blurred with sigma and laid over out, on the tiles of `source`
-// (ntx x nty tiles from the one holding roi's corner) and their neighbours.
-void blur_and_composite_on_tiles(const cv::Mat& a, const cv::Mat& p, cv::Mat& ba, cv::Mat& bp, double sigma,
-                                 const cv::Rect& roi, const std::vector<std::uint8_t>& source, int ntx, int nty,
-                                 cv::Mat& out) {
+// A layer's images over roi: coverage a, premultiplied radiance p and, where it is continued
+// behind nearer pixels of its own surface, that continuation's coverage c and radiance q (empty:
+// none); b* are the work images their blurs go to.
+struct LayerImages {
+  cv::Mat a, p, c, q;
+  cv::Mat ba, bp, bc, bq;
+};
+
+// The layer blurred with sigma and laid over the composite, on the tiles of `source` (ntx x nty
+// tiles from the one holding roi's corner) and their neighbours.
+void blur_and_composite_on_tiles(LayerImages& l, double sigma, const cv::Rect& roi,
+                                 const std::vector<std::uint8_t>& source, int ntx, int nty, Composite& comp) {
   const int tx0 = roi.x >> kTileShift, ty0 = roi.y >> kTileShift;
   std::vector<std::uint8_t> shown(source.size(), 0);
   for (int ty = 0; ty < nty; ++ty)
@@ -117,6 +184,7 @@ void blur_and_composite_on_tiles(const cv::Mat& a, const cv::Mat& p, cv::Mat& ba
     }
   const int radius = static_cast<int>(std::ceil(3.0 * sigma));
   const int k = 2 * radius + 1;
+  const bool has_c = !l.c.empty();
   for (int ty = 0; ty < nty; ++ty) {
     for (int tx = 0; tx < ntx;) {
       if (!shown[ty * ntx + tx]) {
@@ -125,7 +193,7 @@ void blur_and_composite_on_tiles(const cv::Mat& a, const cv::Mat& p, cv::Mat& ba
       }
       int te = tx;
       while (te + 1 < ntx && shown[ty * ntx + te + 1]) ++te;
-      // In roi's coordinates (a, p, ba, bp are views of it).
+      // In roi's coordinates (the layer's images are views of it).
       const cv::Rect area(0, 0, roi.width, roi.height);
       const cv::Rect core =
           cv::Rect((tx0 + tx) * kTile - roi.x, (ty0 + ty) * kTile - roi.y, (te - tx + 1) * kTile, kTile) & area;
@@ -133,14 +201,18 @@ void blur_and_composite_on_tiles(const cv::Mat& a, const cv::Mat& p, cv::Mat& ba
       const cv::Rect work =
           cv::Rect(core.x - radius, core.y - radius, core.width + 2 * radius, core.height + 2 * radius) & area;
       // Isolated: within roi the blur sees what the blur of the whole roi saw around the core.
-      cv::Mat bw = ba(work), pw = bp(work);
-      cv::GaussianBlur(a(work), bw, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
-      cv::GaussianBlur(p(work), pw, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
+      const auto blur = [&](const cv::Mat& src, cv::Mat& dst) {
+        cv::Mat dw = dst(work);
+        cv::GaussianBlur(src(work), dw, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
+      };
+      blur(l.a, l.ba);
+      blur(l.p, l.bp);
+      if (has_c) blur(l.c, l.bc), blur(l.q, l.bq);
       for (int y = core.y; y < core.y + core.height; ++y) {
-        const float* pa = ba.ptr<float>(y) + core.x;
-        const float* pp = bp.ptr<float>(y) + core.x;
-        float* o = out.ptr<float>(y + roi.y) + roi.x + core.x;
-        for (int x = 0; x < core.width; ++x) o[x] = pp[x] + (1.0f - std::min(pa[x], 1.0f)) * o[x];
+        const LayerRow row{l.ba.ptr<float>(y) + core.x, l.bp.ptr<float>(y) + core.x,
+                           has_c ? l.bc.ptr<float>(y) + core.x : nullptr, has_c ? l.bq.ptr<float>(y) + core.x : nullptr};
+        const int fy = y + roi.y, fx = roi.x + core.x;
+        lay_row(row, core.width, comp.out.ptr<float>(fy) + fx, comp, fy, fx);
       }
     }
   }
@@ -173,21 +245,52 @@ void lay_run(float* out, const float* t, int n, float a0, float da, float p0, fl
   }
 }
 
-// Layer k when its blur runs reduced by f: its membership m, the nearer coverage n and m * radiance
-// are averaged straight into cells of f x f pixels (aligned to the frame), the continuation
-// behind nearer parts and both blurs run on the cells, and the result is interpolated bilinearly
-// while it is composited over `out`, only where it is non-zero. The fill's weight and ratio vary
-// over a scale >= 6 f, so taking them per cell rather than per pixel changes nothing visible.
+// The same with the continuation: cell values v0[i] + t[x] dv[i] for a, p, c, q (i = 0..3).
+void lay_run_continued(float* out, const ContinuedRow& row, const Composite& comp, const float* t, int n,
+                       const float v0[4], const float dv[4]) {
+  for (int x = 0; x < n; ++x) {
+    const float u = t[x];
+    lay_pixel(v0[0] + u * dv[0], v0[1] + u * dv[1], v0[2] + u * dv[2], v0[3] + u * dv[3], comp, out[x], row, x);
+  }
+}
+
+// Pixel x's share in layer k: its membership and the coverage that lies nearer, split into the
+// same surface (its own share in the next level, and pixels at most `same_levels` levels nearer)
+// and what lies beyond a depth jump (a nearer part over this one). same_levels < 0: all of it
+// counts as a jump.
+struct Share {
+  float m = 0.0f, same = 0.0f, jump = 0.0f;
+};
+inline Share share_in_layer(int b, float w, float coverage, int k, int same_levels) {
+  Share s;
+  if (b < 0) return s;
+  if (b == k) {
+    s.m = w * coverage;
+    (same_levels >= 0 ? s.same : s.jump) = (1.0f - w) * coverage;
+  } else if (b + 1 == k) {
+    s.m = (1.0f - w) * coverage;
+  } else if (b > k) {
+    (b - k <= same_levels ? s.same : s.jump) = coverage;
+  }
+  return s;
+}
+
+// Layer k when its blur runs reduced by f: its membership m, the nearer coverage (same surface
+// and beyond a jump) and m * radiance are averaged straight into cells of f x f pixels (aligned to
+// the frame), the continuation behind nearer parts and the blurs run on the cells, and the result
+// is interpolated bilinearly while it is composited, only where it is non-zero. The fill's weight
+// and ratio vary over a scale >= 6 f, so taking them per cell rather than per pixel changes
+// nothing visible.
 void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& weight, const cv::Mat& coverage, int k,
-                  double sigma, double sigma_fill, int f, const cv::Rect& roi, const std::vector<Span>& spans,
-                  cv::Mat& out) {
-  const int rows = out.rows, cols = out.cols;
+                  int same_levels, double sigma, double sigma_fill, int f, const cv::Rect& roi,
+                  const std::vector<Span>& spans, Composite& comp) {
+  const int rows = comp.out.rows, cols = comp.out.cols;
   const int gx0 = roi.x / f, gy0 = roi.y / f;
   const int cw = (roi.x + roi.width + f - 1) / f - gx0, ch = (roi.y + roi.height + f - 1) / f - gy0;
   const int px0 = gx0 * f, py0 = gy0 * f;
   const int px1 = std::min((gx0 + cw) * f, cols), py1 = std::min((gy0 + ch) * f, rows);
-  thread_local cv::Mat M, N, ML, D, DL, A, P, BA, BP;
-  for (cv::Mat* x : {&M, &N, &ML}) x->create(ch, cw, CV_32FC1), x->setTo(0);
+  thread_local cv::Mat M, N, NS, ML, D, DL, A, P, C, Q, BA, BP, BC, BQ;
+  for (cv::Mat* x : {&M, &N, &NS, &ML}) x->create(ch, cw, CV_32FC1), x->setTo(0);
   for (int y = py0; y < py1; ++y) {
     const Span& s = spans[y];
     if (s.x1 < s.x0) continue;
@@ -196,33 +299,27 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
     const float* cv_ = coverage.ptr<float>(y);
     const float* l = radiance.ptr<float>(y);
     const int cy = y / f - gy0;
-    float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+    float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
     const int xa = std::max(s.x0, px0), xb = std::min(s.x1 + 1, px1);
     for (int x = xa; x < xb;) {
       const int c = x / f - gx0, xe = std::min((x / f + 1) * f, xb);
-      float sm = 0.0f, sn = 0.0f, sl = 0.0f;
+      float sm = 0.0f, sn = 0.0f, sns = 0.0f, sl = 0.0f;
       for (; x < xe; ++x) {
-        if (b[x] < 0) continue;
-        const float c = cv_[x];
-        if (b[x] == k) {
-          sm += c * w[x], sn += c * (1.0f - w[x]), sl += c * w[x] * l[x];
-        } else if (b[x] + 1 == k) {
-          sm += c * (1.0f - w[x]), sl += c * (1.0f - w[x]) * l[x];
-        } else if (b[x] > k) {
-          sn += c;
-        }
+        const Share sh = share_in_layer(b[x], w[x], cv_[x], k, same_levels);
+        sm += sh.m, sn += sh.jump, sns += sh.same, sl += sh.m * l[x];
       }
-      pm[c] += sm, pn[c] += sn, pl[c] += sl;
+      pm[c] += sm, pn[c] += sn, pns[c] += sns, pl[c] += sl;
     }
   }
-  bool any_nearer = false;
+  bool any_nearer = false, any_same = false;
   for (int cy = 0; cy < ch; ++cy) {
     const float inv_h = 1.0f / static_cast<float>(std::min((gy0 + cy + 1) * f, rows) - (gy0 + cy) * f);
-    float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+    float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
     for (int c = 0; c < cw; ++c) {
       const float inv = inv_h / static_cast<float>(std::min((gx0 + c + 1) * f, cols) - (gx0 + c) * f);
-      pm[c] *= inv, pn[c] *= inv, pl[c] *= inv;
-      any_nearer |= pn[c] > 0.0f;
+      pm[c] *= inv, pn[c] *= inv, pns[c] *= inv, pl[c] *= inv;
+      any_nearer |= pn[c] > 0.0f || pns[c] > 0.0f;
+      any_same |= pns[c] > 0.0f;
     }
   }
   const double fc = static_cast<double>(f);
@@ -231,24 +328,35 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
     D.create(ch, cw, CV_32FC1), DL.create(ch, cw, CV_32FC1);
     const double s_fill = std::sqrt(std::max(sigma_fill * sigma_fill / (fc * fc) - 0.25, 0.01));
     smooth_pair(M, ML, D, DL, s_fill);
-    A.create(ch, cw, CV_32FC1), P.create(ch, cw, CV_32FC1);
+    for (cv::Mat* x : {&A, &P, &C, &Q}) x->create(ch, cw, CV_32FC1);
     for (int cy = 0; cy < ch; ++cy) {
-      const float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+      const float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
       const float *pd = D.ptr<float>(cy), *pdl = DL.ptr<float>(cy);
-      float *pa = A.ptr<float>(cy), *pp = P.ptr<float>(cy);
+      float *pa = A.ptr<float>(cy), *pp = P.ptr<float>(cy), *pc = C.ptr<float>(cy), *pq = Q.ptr<float>(cy);
       for (int c = 0; c < cw; ++c) {
-        const float ext = pn[c] * std::min(50.0f * pd[c], 1.0f);
+        const float fade = std::min(50.0f * pd[c], 1.0f);
+        const float ext = pn[c] * fade, same = pns[c] * fade;
         const float fill = pd[c] > 1e-6f ? pdl[c] / pd[c] : 0.0f;
         pa[c] = pm[c] + ext;
         pp[c] = pl[c] + ext * fill;
+        pc[c] = same, pq[c] = same * fill;
       }
     }
     a = A, p = P;
   }
   const double s = std::sqrt(std::max(sigma * sigma / (fc * fc) - 0.25, 0.01));
   const int ksize = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
-  cv::GaussianBlur(a, BA, cv::Size(ksize, ksize), s, s, cv::BORDER_REPLICATE);
-  cv::GaussianBlur(p, BP, cv::Size(ksize, ksize), s, s, cv::BORDER_REPLICATE);
+  const auto blur = [&](const cv::Mat& src, cv::Mat& dst) {
+    cv::GaussianBlur(src, dst, cv::Size(ksize, ksize), s, s, cv::BORDER_REPLICATE);
+  };
+  blur(a, BA);
+  blur(p, BP);
+  if (any_same) {
+    blur(C, BC);
+    blur(Q, BQ);
+  }
+  const cv::Mat* cells[4] = {&BA, &BP, &BC, &BQ};
+  const int n_images = any_same ? 4 : 2;
 
   // Composite: pixel x lies at cell coordinate (x + 0.5) / f - 0.5 (clamped at the ends).
   std::vector<int> xi(static_cast<std::size_t>(px1 - px0));
@@ -265,29 +373,42 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   for (int x = px0; x < px1; ++x)
     if (x == px0 || xi[x - px0] != xi[x - px0 - 1]) run_start.push_back(x), run_cell.push_back(xi[x - px0]);
   run_start.push_back(px1);
-  std::vector<float> ra(cw + 1), rp(cw + 1);
+  std::vector<float> rv[4];
+  for (auto& r : rv) r.assign(cw + 1, 0.0f);
   for (int y = py0; y < py1; ++y) {
     const float v = std::clamp((static_cast<float>(y) + 0.5f) / static_cast<float>(f) - 0.5f -
                                    static_cast<float>(gy0), 0.0f, static_cast<float>(ch - 1));
     const int j = std::min(static_cast<int>(v), std::max(ch - 2, 0));
     const float t = ch > 1 ? v - static_cast<float>(j) : 0.0f;
     const int j1 = std::min(j + 1, ch - 1);
-    const float *a0 = BA.ptr<float>(j), *a1 = BA.ptr<float>(j1), *p0 = BP.ptr<float>(j), *p1 = BP.ptr<float>(j1);
     int c0 = cw, c1 = -1;
-    for (int c = 0; c < cw; ++c) {
-      ra[c] = a0[c] + t * (a1[c] - a0[c]);
-      rp[c] = p0[c] + t * (p1[c] - p0[c]);
-      if (ra[c] != 0.0f || rp[c] != 0.0f) c0 = std::min(c0, c), c1 = c;
+    for (int i = 0; i < n_images; ++i) {
+      const float *r0 = cells[i]->ptr<float>(j), *r1 = cells[i]->ptr<float>(j1);
+      float* r = rv[i].data();
+      for (int c = 0; c < cw; ++c) {
+        r[c] = r0[c] + t * (r1[c] - r0[c]);
+        if (r[c] != 0.0f) c0 = std::min(c0, c), c1 = std::max(c1, c);
+      }
+      r[cw] = r[cw - 1];
     }
     if (c1 < 0) continue;
-    ra[cw] = ra[cw - 1], rp[cw] = rp[cw - 1];
     const int xa = std::max(px0, (gx0 + c0 - 1) * f), xb = std::min(px1, (gx0 + c1 + 2) * f);
-    float* o = out.ptr<float>(y);
+    float* o = comp.out.ptr<float>(y);
     for (std::size_t r = 0; r + 1 < run_start.size(); ++r) {
       const int s = std::max(run_start[r], xa), e = std::min(run_start[r + 1], xb);
       if (e <= s) continue;
       const int i = run_cell[r];
-      lay_run(o + s, xt.data() + (s - px0), e - s, ra[i], ra[i + 1] - ra[i], rp[i], rp[i + 1] - rp[i]);
+      if (!comp.continued) {
+        lay_run(o + s, xt.data() + (s - px0), e - s, rv[0][i], rv[0][i + 1] - rv[0][i], rv[1][i],
+                rv[1][i + 1] - rv[1][i]);
+        continue;
+      }
+      float v0[4], dv[4];
+      for (int q = 0; q < 4; ++q) {
+        v0[q] = q < n_images ? rv[q][i] : 0.0f;
+        dv[q] = q < n_images ? rv[q][i + 1] - rv[q][i] : 0.0f;
+      }
+      lay_run_continued(o + s, ContinuedRow(comp, y, s), comp, xt.data() + (s - px0), e - s, v0, dv);
     }
   }
 }
@@ -323,6 +444,8 @@ void DefocusBlurOptions::check() const {
     throw Error("blur.level_step_px: must be > 0, got " + std::to_string(level_step_px));
   if (!(min_sigma_px > 0.0) || !std::isfinite(min_sigma_px))
     throw Error("blur.min_sigma_px: must be > 0, got " + std::to_string(min_sigma_px));
+  if (same_surface_levels < -1)
+    throw Error("blur.same_surface_levels: must be >= -1, got " + std::to_string(same_surface_levels));
 }
 
 double defocus_sigma_px(double coc_px, double in_focus_sigma_px) {
@@ -363,6 +486,15 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
   out.create(radiance.size(), CV_32FC1);
   out.setTo(background);
   if (coc_min > coc_max) return;  // no part: the uniform background
+  const int same_levels = options.same_surface_levels;
+  Composite comp;
+  comp.out = out, comp.cont = ws.cont, comp.cont_radiance = ws.cont_radiance, comp.cont_sigma = ws.cont_sigma;
+  comp.uncovered = ws.uncovered, comp.background = background;
+  comp.continued = same_levels >= 0;
+  if (comp.continued) {
+    for (cv::Mat* x : {&comp.cont, &comp.cont_radiance, &comp.cont_sigma}) x->setTo(0);
+    comp.uncovered.setTo(1);
+  }
   const std::vector<float> levels = make_levels(coc_min, coc_max, options);
   const int n_levels = static_cast<int>(levels.size());
 
@@ -426,6 +558,7 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
   for (int k = 0; k < n_levels; ++k) {  // back to front
     if (x1[k] < 0) continue;
     const double sigma = defocus_sigma_px(levels[k], options.in_focus_sigma_px);
+    comp.sigma = static_cast<float>(sigma);
     const double sigma_fill = std::max({2.0 * sigma, 6.0, nearer_sigma[k]});  // >= 6: runs reduced
     const int margin = static_cast<int>(std::ceil(3.0 * sigma + 3.0 * sigma_fill)) + 1;
     const cv::Rect roi = cv::Rect(cv::Point(x0[k] - margin, y0[k] - margin),
@@ -433,12 +566,13 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
                          cv::Rect(0, 0, cols, rows);
     const int f = reduction(sigma);
     if (sigma >= options.min_sigma_px && f > 1) {
-      coarse_layer(radiance, bin, weight, coverage, k, sigma, sigma_fill, f, roi, level_spans[k], out);
+      coarse_layer(radiance, bin, weight, coverage, k, same_levels, sigma, sigma_fill, f, roi, level_spans[k], comp);
       continue;
     }
-    // m: membership in layer k; n: coverage by nearer layers (which hide layer k's continuation).
-    cv::Mat m = ws.m(roi), n = ws.n(roi), ml = ws.ml(roi);
-    bool any_nearer = false;
+    // m: membership in layer k; n, ns: coverage by nearer layers beyond a depth jump and of the
+    // same surface (which hide layer k's continuation).
+    cv::Mat m = ws.m(roi), n = ws.n(roi), ns = ws.ns(roi), ml = ws.ml(roi);
+    bool any_nearer = false, any_same = false;
     for (int r = 0; r < roi.height; ++r) {
       const std::int16_t* b = bin.ptr<std::int16_t>(r + roi.y) + roi.x;
       const float* w = weight.ptr<float>(r + roi.y) + roi.x;
@@ -446,38 +580,35 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
       const float* l = radiance.ptr<float>(r + roi.y) + roi.x;
       float* pm = m.ptr<float>(r);
       float* pn = n.ptr<float>(r);
+      float* pns = ns.ptr<float>(r);
       float* pl = ml.ptr<float>(r);
       for (int x = 0; x < roi.width; ++x) {
-        float mk = 0.0f, nk = 0.0f;
-        if (b[x] >= 0) {
-          if (b[x] == k) {
-            mk = w[x], nk = 1.0f - w[x];
-          } else if (b[x] + 1 == k) {
-            mk = 1.0f - w[x];
-          } else if (b[x] > k) {
-            nk = 1.0f;
-          }
-          mk *= cv_[x], nk *= cv_[x];
-        }
-        pm[x] = mk, pn[x] = nk, pl[x] = mk * l[x];
-        any_nearer |= nk > 0.0f;
+        const Share sh = share_in_layer(b[x], w[x], cv_[x], k, same_levels);
+        pm[x] = sh.m, pn[x] = sh.jump, pns[x] = sh.same, pl[x] = sh.m * l[x];
+        any_nearer |= sh.jump > 0.0f || sh.same > 0.0f;
+        any_same |= sh.same > 0.0f;
       }
     }
-    cv::Mat a = m, p = ml;
+    LayerImages layer;
+    layer.a = m, layer.p = ml;
     if (any_nearer) {
       // Layer k continued behind the nearer pixels, fading out where it is far away.
       cv::Mat d = ws.d(roi), dl = ws.dl(roi);
       smooth_pair(m, ml, d, dl, sigma_fill);
-      a = ws.a(roi), p = ws.p(roi);
+      layer.a = ws.a(roi), layer.p = ws.p(roi);
+      if (any_same) layer.c = ws.c(roi), layer.q = ws.q(roi);
       for (int r = 0; r < roi.height; ++r) {
-        const float *pm = m.ptr<float>(r), *pn = n.ptr<float>(r), *pl = ml.ptr<float>(r);
+        const float *pm = m.ptr<float>(r), *pn = n.ptr<float>(r), *pns = ns.ptr<float>(r), *pl = ml.ptr<float>(r);
         const float *pd = d.ptr<float>(r), *pdl = dl.ptr<float>(r);
-        float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
+        float *pa = layer.a.ptr<float>(r), *pp = layer.p.ptr<float>(r);
+        float *pc = any_same ? layer.c.ptr<float>(r) : nullptr, *pq = any_same ? layer.q.ptr<float>(r) : nullptr;
         for (int x = 0; x < roi.width; ++x) {
-          const float ext = pn[x] * std::min(50.0f * pd[x], 1.0f);
+          const float fade = std::min(50.0f * pd[x], 1.0f);
+          const float ext = pn[x] * fade;
           const float fill = pd[x] > 1e-6f ? pdl[x] / pd[x] : 0.0f;
           pa[x] = pm[x] + ext;
           pp[x] = pl[x] + ext * fill;
+          if (pc) pc[x] = pns[x] * fade, pq[x] = pc[x] * fill;
         }
       }
     }
@@ -488,19 +619,47 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
       const int nty = ((roi.y + roi.height - 1) >> kTileShift) - ty0 + 1;
       std::vector<std::uint8_t> source(static_cast<std::size_t>(ntx) * nty, 0);
       for (int r = 0; r < roi.height; ++r) {
-        const float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
+        const float *pa = layer.a.ptr<float>(r), *pp = layer.p.ptr<float>(r);
+        const float* pc = layer.c.empty() ? nullptr : layer.c.ptr<float>(r);
         std::uint8_t* row = source.data() + static_cast<std::size_t>(((r + roi.y) >> kTileShift) - ty0) * ntx;
         for (int x = 0; x < roi.width; ++x)
-          if (pa[x] != 0.0f || pp[x] != 0.0f) row[((x + roi.x) >> kTileShift) - tx0] = 1;
+          if (pa[x] != 0.0f || pp[x] != 0.0f || (pc && pc[x] != 0.0f)) row[((x + roi.x) >> kTileShift) - tx0] = 1;
       }
-      cv::Mat ba = ws.ba(roi), bp = ws.bp(roi);
-      blur_and_composite_on_tiles(a, p, ba, bp, sigma, roi, source, ntx, nty, out);
+      layer.ba = ws.ba(roi), layer.bp = ws.bp(roi);
+      if (!layer.c.empty()) layer.bc = ws.bc(roi), layer.bq = ws.bq(roi);
+      blur_and_composite_on_tiles(layer, sigma, roi, source, ntx, nty, comp);
       continue;
     }
     for (int r = 0; r < roi.height; ++r) {
-      const float *pa = a.ptr<float>(r), *pp = p.ptr<float>(r);
-      float* o = out.ptr<float>(r + roi.y) + roi.x;
-      for (int x = 0; x < roi.width; ++x) o[x] = pp[x] + (1.0f - std::min(pa[x], 1.0f)) * o[x];
+      const LayerRow row{layer.a.ptr<float>(r), layer.p.ptr<float>(r),
+                         layer.c.empty() ? nullptr : layer.c.ptr<float>(r),
+                         layer.q.empty() ? nullptr : layer.q.ptr<float>(r)};
+      const int y = r + roi.y;
+      lay_row(row, roi.width, out.ptr<float>(y) + roi.x, comp, y, roi.x);
+    }
+  }
+
+  if (!comp.continued) return;
+  // Continuation no layer took: on the parts it stands for the surface (it hides the seams between
+  // levels), off them it is a silhouette pushed outwards, and the background shows. Within about
+  // two of its blur sigmas inside a silhouette it is that too (a nearer level blurred wider
+  // leaves it there); dropping it there in a ramp also spares a widely blurred silhouette a step
+  // at the mask.
+  cv::Mat& depth_in = ws.d;  // distance (px) from the nearest pixel off the parts
+  cv::distanceTransform(part_mask, depth_in, cv::DIST_L2, cv::DIST_MASK_5);
+  for (int r = 0; r < rows; ++r) {
+    const float *C = comp.cont.ptr<float>(r), *Q = comp.cont_radiance.ptr<float>(r), *S = comp.cont_sigma.ptr<float>(r);
+    const float *d = depth_in.ptr<float>(r), *cv_ = coverage.ptr<float>(r);
+    const std::uint8_t* m = part_mask.ptr<std::uint8_t>(r);
+    float* o = out.ptr<float>(r);
+    for (int x = 0; x < cols; ++x) {
+      if (C[x] <= 0.0f) continue;
+      float drop = 1.0f;
+      if (m[x]) {
+        const float reach = 2.0f * S[x] / C[x] + 1.0f;
+        drop = std::max(1.0f - cv_[x], std::max(0.0f, 1.0f - (d[x] - 0.5f) / reach));
+      }
+      o[x] -= drop * (Q[x] - C[x] * background);
     }
   }
 }

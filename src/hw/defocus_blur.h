@@ -26,6 +26,12 @@ struct DefocusBlurOptions {
   double level_ratio = 1.5;        // successive level sigmas grow by at least this factor ...
   double level_step_px = 0.5;      // ... and at least this much
   double min_sigma_px = 0.25;      // below this a level is left unblurred
+  // How far (in levels) a nearer pixel may lie and still count as the same surface as a layer
+  // continued behind it: its nearer layers then take the continuation's place instead of hiding
+  // it, and what is left of it off the parts is dropped. Farther: a depth jump, a nearer part
+  // over this one, which hides it. -1: every nearer pixel is a jump (the blur of before, whose
+  // silhouettes lay about half a sigma outwards).
+  int same_surface_levels = -1;
   void check() const;
 };
 

@@ -93,7 +93,7 @@ ImagingOptions imaging_options_from_json(const JsonNode& node) {
   ImagingOptions o;
   static const std::set<std::string> known = {
       "illumination", "back_light_level", "silhouette_level", "ring_light_gain", "background_level",
-      "ring_light_falloff", "ring_light_distance_mm", "focus_distance_mm", "defocus", "f_number", "numerical_aperture", "pixel_pitch_um",
+      "ring_light_falloff", "ring_light_distance_mm", "focus_distance_mm", "defocus", "defocus_same_surface_levels", "f_number", "numerical_aperture", "pixel_pitch_um",
       "diffraction", "wavelength_nm", "vignetting", "exposure", "full_well_e", "read_noise_e",
       "gain", "black_level_dn", "shot_noise", "read_noise", "lens_distortion", "seed"};
   for (const std::string& key : node.keys())
@@ -118,6 +118,11 @@ ImagingOptions imaging_options_from_json(const JsonNode& node) {
   if (auto n = node.find("ring_light_distance_mm")) o.ring_light_distance_mm = n->as_double();
   if (auto n = node.find("focus_distance_mm")) o.focus_distance_mm = n->as_double();
   flag("defocus", o.defocus);
+  if (auto n = node.find("defocus_same_surface_levels")) {
+    const double v = n->as_double();
+    if (!(v >= -1.0 && v <= 100.0 && v == std::floor(v))) n->fail("expected an integer from -1 to 100");
+    o.blur.same_surface_levels = static_cast<int>(v);
+  }
   number("f_number", o.f_number);
   number("numerical_aperture", o.numerical_aperture);
   number("pixel_pitch_um", o.pixel_pitch_um);

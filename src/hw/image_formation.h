@@ -15,7 +15,7 @@
 //   { "illumination": "back_light" | "ring_light", "back_light_level": 1, "silhouette_level": 0.03,
 //     "ring_light_gain": 1, "background_level": 0.06, "ring_light_falloff": true,
 //     "ring_light_distance_mm": 45, "focus_distance_mm": 40, "defocus": true,
-//     "f_number": 8, "numerical_aperture": 0.03, "pixel_pitch_um": 3.45, "diffraction": true,
+//     "defocus_same_surface_levels": -1, "f_number": 8, "numerical_aperture": 0.03, "pixel_pitch_um": 3.45, "diffraction": true,
 //     "wavelength_nm": 550, "vignetting": 0.25, "exposure": 0.75, "full_well_e": 15000,
 //     "read_noise_e": 10, "gain": 1, "black_level_dn": 0, "shot_noise": true, "read_noise": true,
 //     "lens_distortion": true, "seed": 0 }
@@ -60,7 +60,7 @@ struct ImagingOptions {
   // Along the camera's z axis (mm). Unset: autofocus on the median depth of the parts in view
   // (ring light) or of their outlines (back light).
   std::optional<double> focus_distance_mm;
-  bool defocus = true;
+  bool defocus = true;  // "defocus_same_surface_levels" sets blur.same_surface_levels
   double f_number = 8.0;             // pinhole cameras: working f-number of the lens
   double numerical_aperture = 0.03;  // telecentric cameras: object side (zoom microscope, 1.5x)
   double pixel_pitch_um = 3.45;      // sensor pixels (Sony ICX625: 2448 x 2050, 3.45 um)

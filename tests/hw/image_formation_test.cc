@@ -381,6 +381,8 @@ TEST(ImagingOptions, ReadsJsonAndNamesBadKeys) {
   EXPECT_EQ(o.sensor.full_well_e, 20000.0);
   EXPECT_EQ(o.seed, 42u);
   EXPECT_FALSE(parse(nlohmann::json::object()).focus_distance_mm.has_value());
+  EXPECT_EQ(parse(nlohmann::json::object()).blur.same_surface_levels, -1);
+  EXPECT_EQ(parse({{"defocus_same_surface_levels", 3}}).blur.same_surface_levels, 3);
 
   expect_error_naming({{"f_number", -1}}, "f_number");
   expect_error_naming({{"numerical_aperture", 1.5}}, "numerical_aperture");
@@ -391,6 +393,8 @@ TEST(ImagingOptions, ReadsJsonAndNamesBadKeys) {
   expect_error_naming({{"exposure", "lots"}}, "exposure");
   expect_error_naming({{"seed", -3}}, "seed");
   expect_error_naming({{"focal_number", 8}}, "focal_number");
+  expect_error_naming({{"defocus_same_surface_levels", -2}}, "defocus_same_surface_levels");
+  expect_error_naming({{"defocus_same_surface_levels", 1.5}}, "defocus_same_surface_levels");
 }
 
 TEST(ImagingOptions, CheckNamesTheField) {
