@@ -275,6 +275,20 @@ inline Share share_in_layer(int b, float w, float coverage, int k, int same_leve
   return s;
 }
 
+// Layer pixel (or cell) continued behind nearer coverage: membership m and premultiplied radiance
+// ml, plus the nearer coverage beyond a jump (which joins the layer) and of the same surface (its
+// continuation c, q), both filled with the layer's smoothed radiance (dl / d) and faded out where
+// the layer is far away (d small).
+struct Continued {
+  float a, p, c, q;
+};
+inline Continued continue_behind(float m, float ml, float jump, float same, float d, float dl) {
+  const float fade = std::min(50.0f * d, 1.0f);
+  const float fill = d > 1e-6f ? dl / d : 0.0f;
+  const float ext = jump * fade, c = same * fade;
+  return {m + ext, ml + ext * fill, c, c * fill};
+}
+
 // Layer k when its blur runs reduced by f: its membership m, the nearer coverage (same surface
 // and beyond a jump) and m * radiance are averaged straight into cells of f x f pixels (aligned to
 // the frame), the continuation behind nearer parts and the blurs run on the cells, and the result
@@ -334,12 +348,8 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
       const float *pd = D.ptr<float>(cy), *pdl = DL.ptr<float>(cy);
       float *pa = A.ptr<float>(cy), *pp = P.ptr<float>(cy), *pc = C.ptr<float>(cy), *pq = Q.ptr<float>(cy);
       for (int c = 0; c < cw; ++c) {
-        const float fade = std::min(50.0f * pd[c], 1.0f);
-        const float ext = pn[c] * fade, same = pns[c] * fade;
-        const float fill = pd[c] > 1e-6f ? pdl[c] / pd[c] : 0.0f;
-        pa[c] = pm[c] + ext;
-        pp[c] = pl[c] + ext * fill;
-        pc[c] = same, pq[c] = same * fill;
+        const Continued v = continue_behind(pm[c], pl[c], pn[c], pns[c], pd[c], pdl[c]);
+        pa[c] = v.a, pp[c] = v.p, pc[c] = v.c, pq[c] = v.q;
       }
     }
     a = A, p = P;
@@ -603,12 +613,9 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
         float *pa = layer.a.ptr<float>(r), *pp = layer.p.ptr<float>(r);
         float *pc = any_same ? layer.c.ptr<float>(r) : nullptr, *pq = any_same ? layer.q.ptr<float>(r) : nullptr;
         for (int x = 0; x < roi.width; ++x) {
-          const float fade = std::min(50.0f * pd[x], 1.0f);
-          const float ext = pn[x] * fade;
-          const float fill = pd[x] > 1e-6f ? pdl[x] / pd[x] : 0.0f;
-          pa[x] = pm[x] + ext;
-          pp[x] = pl[x] + ext * fill;
-          if (pc) pc[x] = pns[x] * fade, pq[x] = pc[x] * fill;
+          const Continued v = continue_behind(pm[x], pl[x], pn[x], pns[x], pd[x], pdl[x]);
+          pa[x] = v.a, pp[x] = v.p;
+          if (pc) pc[x] = v.c, pq[x] = v.q;
         }
       }
     }
