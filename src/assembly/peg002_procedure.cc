@@ -55,8 +55,8 @@ tracking::SceneRegistrationOptions Peg002Options::default_registration() {
   // along the view (Y_w) comes from its mounting, which a monocular view measures poorly.
   o.servo.dof = {true, false, true, false, false, false};
   // Occlusion by the facing test alone: nothing stands between CCD-3 and the rod's end (the block
-  // is behind it, the gripper below it in the image), and the ray caster's visibility query hung
-  // in Embree's rtcOccluded16 now and then inside the servo (2026-12-17, not understood yet).
+  // is behind it, the gripper below it in the image). Ray-cast occlusion registers the same on 40
+  // benches (docs/procedure-peg002.md), at one BVH build per registration.
   o.occlusion = tracking::Occlusion::kNone;
   o.servo.max_iterations = 30;
   return o;

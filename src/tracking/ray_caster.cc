@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <thread>
 #include <utility>
 #include <variant>
@@ -15,6 +16,10 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kPacket = 16;
 constexpr int kTile = 4;  // 4 x 4 pixels = one packet
+// Embree casts in float and takes a ray only when every origin and direction component is within
+// about +-1.8e18 (its FLT_LARGE); Debian's build asserts on any other ray and aborts the process
+// (`loupe raycast --pixels 1e25,0` did). A segment must start within this range (mm).
+constexpr double kEmbreeRangeMm = 1e18;
 
 // A ray ready for Embree: its origin moved to the start of the wanted segment (Embree needs
 // tnear >= 0 and casts in float, so the segment starts at 0 and keeps its offset in double).
@@ -26,6 +31,9 @@ struct Segment {
 };
 
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+// False for NaN too.
+bool within_embree_range(const Eigen::Vector3d& v) { return (v.array().abs() <= kEmbreeRangeMm).all(); }
 
 std::string format_vector(const Eigen::Vector3d& v) {
   return "(" + std::to_string(v.x()) + ", " + std::to_string(v.y()) + ", " + std::to_string(v.z()) + ")";
@@ -52,6 +60,11 @@ void check_ray(const Ray& ray, double t_min, double t_max, const std::string& wh
   if (!std::isfinite(t_min) || std::isnan(t_max) || !(t_max >= t_min)) {
     throw Error("ray caster: " + who + ": bad distance range [" + std::to_string(t_min) + ", " +
                 std::to_string(t_max) + "] (t_min must be finite and t_max >= t_min)");
+  }
+  const Eigen::Vector3d start = ray.origin + t_min * ray.direction;
+  if (!within_embree_range(start)) {
+    throw Error("ray caster: " + who + " starts at " + format_vector(start) +
+                ", beyond the ray caster's range (+-1e18 mm)");
   }
 }
 
@@ -95,6 +108,19 @@ void check_pixel(const Eigen::Vector2d& pixel, std::size_t index) {
   if (!pixel.allFinite()) {
     throw Error("ray caster: pixel " + std::to_string(index) + " (" + std::to_string(pixel.x()) + ", " +
                 std::to_string(pixel.y()) + ") is not finite");
+  }
+}
+
+// A pixel whose viewing ray starts beyond Embree's range (one far outside the image, where the
+// ray meets the near plane very far out) is refused with its index.
+void check_pixel_ray(const CameraRays& rays, const Eigen::Vector2d& pixel, std::size_t index,
+                     const char* what = "pixel") {
+  const Segment s = rays.segment(pixel);
+  if (!within_embree_range(s.origin) || std::isnan(s.length)) {
+    std::ostringstream m;
+    m << "ray caster: " << what << " " << index << " (" << pixel.x() << ", " << pixel.y()
+      << ") lies too far outside the image: its viewing ray starts beyond the ray caster's range (+-1e18 mm)";
+    throw Error(m.str());
   }
 }
 
@@ -321,8 +347,12 @@ struct RayCaster::Impl {
     r.flags = 0;
   }
 
+  // A segment Embree cannot take (see kEmbreeRangeMm) hits nothing; the public calls refuse such
+  // input first, naming it.
+  static bool castable(const Segment& s) { return s.length >= 0 && within_embree_range(s.origin); }
+
   RayHit cast_one(const Segment& s) const {
-    if (!(s.length >= 0)) return {};
+    if (!castable(s)) return {};
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     RTCRayHit rh;
@@ -344,7 +374,7 @@ struct RayCaster::Impl {
     alignas(64) int valid[kPacket];
     alignas(64) RTCRayHit16 p;
     for (int k = 0; k < kPacket; ++k) {
-      const bool use = k < count && segments[k].length >= 0;
+      const bool use = k < count && castable(segments[k]);
       valid[k] = use ? -1 : 0;
       p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
       p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
@@ -471,6 +501,7 @@ RayHit RayCaster::cast(const Ray& ray, double t_min, double t_max) const {
 RayHit RayCaster::cast_pixel(const Camera& camera, const Eigen::Vector2d& pixel) const {
   check_pixel(pixel, 0);
   const CameraRays rays(camera);
+  check_pixel_ray(rays, pixel, 0);
   RayHit h = impl_->cast_one(rays.segment(pixel));
   impl_->device.check("casting a pixel of camera '" + camera.name + "'");
   return h;
@@ -481,6 +512,7 @@ std::vector<RayHit> RayCaster::cast_pixels(const Camera& camera, std::span<const
   options.check();
   for (std::size_t i = 0; i < pixels.size(); ++i) check_pixel(pixels[i], i);
   const CameraRays rays(camera);
+  for (std::size_t i = 0; i < pixels.size(); ++i) check_pixel_ray(rays, pixels[i], i);
   std::vector<RayHit> hits(pixels.size());
   parallel_chunks(pixels.size(), options.threads, kPacket, [&](std::size_t begin, std::size_t end) {
     impl_->cast_range(begin, end, [&](std::size_t i) { return rays.segment(pixels[i]); }, options.packets, hits);
@@ -498,6 +530,13 @@ std::vector<RayHit> RayCaster::cast_grid(const Camera& camera, const PixelGrid& 
                 std::to_string(grid.rows) + ", step " + std::to_string(grid.step) + ")");
   }
   const CameraRays rays(camera);
+  // The corners, whose rays start furthest out, are refused by name; any other ray beyond the range
+  // hits nothing.
+  if (grid.columns > 0 && grid.rows > 0) {
+    const double u1 = grid.u0 + (grid.columns - 1) * grid.step, v1 = grid.v0 + (grid.rows - 1) * grid.step;
+    const Eigen::Vector2d corners[] = {{grid.u0, grid.v0}, {u1, grid.v0}, {grid.u0, v1}, {u1, v1}};
+    for (std::size_t c = 0; c < 4; ++c) check_pixel_ray(rays, corners[c], c, "the grid's corner");
+  }
   const std::size_t cols = static_cast<std::size_t>(grid.columns);
   const std::size_t tile_cols = (cols + kTile - 1) / kTile;
   const std::size_t tile_rows = (static_cast<std::size_t>(grid.rows) + kTile - 1) / kTile;
@@ -560,6 +599,10 @@ void RayCaster::visible(const Camera& camera, std::span<const Eigen::Vector3d> p
       throw Error("ray caster: point " + std::to_string(i) + " " + format_vector(points_world[i]) +
                   " is not finite");
     }
+    if (!within_embree_range(points_world[i])) {
+      throw Error("ray caster: point " + std::to_string(i) + " " + format_vector(points_world[i]) +
+                  " is beyond the ray caster's range (+-1e18 mm)");
+    }
   }
   const Eigen::Isometry3d world_from_cam = camera.cam_from_world.inverse();
   const Eigen::Vector3d centre = world_from_cam.translation();
@@ -569,8 +612,8 @@ void RayCaster::visible(const Camera& camera, std::span<const Eigen::Vector3d> p
   alignas(64) int valid[kPacket];
   alignas(64) RTCRay16 p;
   std::size_t lane_point[kPacket];
-  // Every lane holds a finite ray, also those left invalid in a partial packet: Embree 3.13.5
-  // was seen to spin forever on garbage in an invalid lane of rtcOccluded16.
+  // Every lane holds a finite ray, also those left invalid in a partial packet. (Embree 3.13.5 was
+  // once thought to spin on garbage in an invalid lane; 14 M such packets did not, 2026-12-24.)
   for (int k = 0; k < kPacket; ++k) {
     valid[k] = 0;
     p.org_x[k] = p.org_y[k] = p.org_z[k] = 0.0f;
@@ -584,8 +627,8 @@ void RayCaster::visible(const Camera& camera, std::span<const Eigen::Vector3d> p
     p.flags[k] = 0;
   }
   int lanes = 0;
-  // Full packets go to rtcOccluded16; a partial one ray by ray (rtcOccluded1): Embree 3.13.5 was
-  // seen to spin forever in rtcOccluded16 on a packet with a single valid lane.
+  // Full packets go to rtcOccluded16; a partial one ray by ray (rtcOccluded1), which is as fast
+  // for a few rays. (A packet with one valid lane was once thought to hang; it does not.)
   auto flush = [&] {
     if (lanes == 0) return;
     RTCIntersectContext context;

@@ -8,10 +8,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
 #include <random>
+#include <thread>
 
 #include "core/error.h"
 #include "render/scene.h"
@@ -427,6 +431,38 @@ TEST(RayCaster, BadInputIsAnErrorThatNamesIt) {
   const std::vector<Eigen::Vector3d> points{{0, 0, 0}, {1, 1, 1}};
   EXPECT_THROW(caster.visible(camera, points, too_few), Error);
   EXPECT_THROW(caster.visible(camera, points, {.epsilon_mm = -1, .require_in_image = true}), Error);
+  // Finite but beyond Embree's float range: Debian's Embree asserts on such a ray and aborts the
+  // process (`loupe raycast --pixels 1e25,0` did).
+  try {
+    caster.cast({Eigen::Vector3d(1e30, 0, 0), Eigen::Vector3d::UnitZ()});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("beyond the ray caster's range"));
+  }
+  EXPECT_THROW(caster.cast({Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ()}, 1e30), Error);
+  const std::vector<Eigen::Vector2d> far_pixels{{10, 10}, {1e25, 0}};
+  try {
+    caster.cast_pixels(camera, far_pixels);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("pixel 1 ("));
+    EXPECT_THAT(e.what(), HasSubstr("beyond the ray caster's range"));
+  }
+  EXPECT_THROW(caster.cast_pixel(camera, far_pixels[1]), Error);
+  try {
+    caster.cast_grid(camera, {.u0 = -1e25, .v0 = 0, .columns = 2, .rows = 2, .step = 1});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("the grid's corner 0"));
+  }
+  const std::vector<Eigen::Vector3d> far_points{{0, 0, 0}, {0, 1e30, 0}};
+  try {
+    caster.visible(camera, far_points, {.epsilon_mm = 1e-3, .require_in_image = false});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("point 1 "));
+    EXPECT_THAT(e.what(), HasSubstr("beyond the ray caster's range"));
+  }
   std::vector<SceneModel> no_mesh(1);
   no_mesh[0].name = "ghost";
   try {
@@ -435,6 +471,62 @@ TEST(RayCaster, BadInputIsAnErrorThatNamesIt) {
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("model 'ghost' has no mesh"));
   }
+}
+
+// The registration servo's pattern (peg002 saw rtcOccluded16 "hang now and then" inside it): a caster
+// made per registration, the rod moved between rounds, batches of every size (partial packets go ray
+// by ray), from two threads at once. Each batch must equal the points asked one at a time, and no
+// thread may stall (the watchdog names it instead of leaving ctest to time out).
+TEST(RayCaster, ConcurrentCastersAnswerBatchesOfAnySizeAsPointByPoint) {
+  const Scene scene = paper002_scene();
+  const Camera& camera = scene.camera("CCD-3");
+  constexpr int kThreads = 2, kCasters = 20, kRounds = 3;
+  std::atomic<int> done{0}, mismatches{0}, batches{0}, seen_count{0}, hidden_count{0};
+  auto work = [&](int t) {
+    std::mt19937 rng(100 + t);
+    std::normal_distribution<double> n(0, 1);
+    for (int c = 0; c < kCasters; ++c) {
+      RayCaster caster(scene);
+      const int rod = caster.model_index("rod");
+      const Part& part = caster.model(rod).parts[0];
+      for (int round = 0; round < kRounds; ++round) {
+        Eigen::Isometry3d pose = scene.model("rod").world_from_model;
+        pose.translation() += 0.02 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+        caster.set_world_from_model(rod, pose);
+        for (int size = 1; size <= 40; size += 3) {
+          std::vector<Eigen::Vector3d> points;
+          for (int i = 0; i < size; ++i) {
+            const Eigen::Vector3d v = part.positions[rng() % part.positions.size()].cast<double>();
+            points.push_back(pose * v + 0.005 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+          }
+          const auto seen = caster.visible(camera, points);
+          for (int i = 0; i < size; ++i) {
+            const bool one = caster.visible(camera, points[static_cast<std::size_t>(i)]);
+            if ((seen[static_cast<std::size_t>(i)] != 0) != one) ++mismatches;
+            ++(one ? seen_count : hidden_count);
+          }
+          ++batches;
+        }
+      }
+    }
+    ++done;
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) threads.emplace_back(work, t);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (done < kThreads) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      std::fprintf(stderr, "ray caster stalled: %d of %d threads done after 120 s, %d batches\n", done.load(), kThreads,
+                   batches.load());
+      std::abort();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(batches.load(), kThreads * kCasters * kRounds * 14);
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_GT(seen_count.load(), 100);  // the rod's near side
+  EXPECT_GT(hidden_count.load(), 100);  // its far side
 }
 
 TEST(EmbreeDevice, EmbreeErrorsBecomeLoupeErrors) {
