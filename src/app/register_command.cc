@@ -1,5 +1,6 @@
-// `loupe register`: registers one model of a scene in a camera image (the registration servo of
-// paper 002 with the contour modality), starting from the model's pose in the scene.
+// `loupe register`: registers one model of a scene in a camera image, or in several cameras'
+// images at once (the registration servo of paper 002 with the contour modality), starting from
+// the model's pose in the scene.
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -17,7 +18,8 @@ namespace loupe::app {
 namespace {
 
 struct RegisterArgs {
-  std::string scene, camera, image, model, out;
+  std::string scene, model, out;
+  std::vector<std::string> cameras, images;  // pairs, in order
   std::string egl_platform = "auto";
   int max_iterations = 30;
   double e_av_bound_px = 0.05;
@@ -37,15 +39,25 @@ nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
 
 void run_register(const RegisterArgs& a) {
   const Scene scene = load_scene(a.scene);
-  const Camera& camera = scene.camera(a.camera);  // throws naming the cameras there are
-  scene.model(a.model);                           // likewise for the model
-  if (!std::filesystem::exists(a.image)) throw Error("--image " + a.image + ": no such file");
-  const cv::Mat image = cv::imread(a.image, cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw Error("--image " + a.image + ": not an image OpenCV can read");
-  if (image.cols != camera.width || image.rows != camera.height) {
-    throw Error("--image " + a.image + ": " + std::to_string(image.cols) + " x " + std::to_string(image.rows) +
-                ", camera " + camera.name + " is " + std::to_string(camera.width) + " x " +
-                std::to_string(camera.height));
+  if (a.cameras.size() != a.images.size()) {
+    throw Error("--camera given " + std::to_string(a.cameras.size()) + " times, --image " +
+                std::to_string(a.images.size()) + " times: give one --image per --camera, in the same order");
+  }
+  for (const std::string& c : a.cameras) scene.camera(c);  // throws naming the cameras there are
+  scene.model(a.model);                                      // likewise for the model
+  std::vector<tracking::RegistrationView> views;
+  for (std::size_t i = 0; i < a.cameras.size(); ++i) {
+    const Camera& camera = scene.camera(a.cameras[i]);
+    const std::string& file = a.images[i];
+    if (!std::filesystem::exists(file)) throw Error("--image " + file + ": no such file");
+    const cv::Mat image = cv::imread(file, cv::IMREAD_UNCHANGED);
+    if (image.empty()) throw Error("--image " + file + ": not an image OpenCV can read");
+    if (image.cols != camera.width || image.rows != camera.height) {
+      throw Error("--image " + file + ": " + std::to_string(image.cols) + " x " + std::to_string(image.rows) +
+                  ", camera " + camera.name + " is " + std::to_string(camera.width) + " x " +
+                  std::to_string(camera.height));
+    }
+    views.push_back({a.cameras[i], image});
   }
   tracking::SceneRegistrationOptions o;
   o.servo.max_iterations = a.max_iterations;
@@ -62,10 +74,11 @@ void run_register(const RegisterArgs& a) {
     renderer = std::make_unique<Renderer>(*context);
   }
   const tracking::RegistrationResult r =
-      tracking::register_scene_model(scene, a.camera, a.model, image, renderer.get(), o);
+      tracking::register_scene_model_in_views(scene, views, a.model, renderer.get(), o);
   nlohmann::json j;
   j["model"] = a.model;
-  j["camera"] = a.camera;
+  if (a.cameras.size() == 1) j["camera"] = a.cameras[0];
+  j["cameras"] = a.cameras;
   j["world_from_model"] = matrix_json(r.world_from_model.matrix());
   j["e_av_px"] = r.e_av_px;
   j["iterations"] = r.iterations;
@@ -79,7 +92,16 @@ void run_register(const RegisterArgs& a) {
   j["covariance_twist"] = matrix_json(r.covariance);
   j["covariance_note"] = "twist (v_x, v_y, v_z mm, w_x, w_y, w_z rad) about the model origin, world frame";
   nlohmann::json res = nlohmann::json::array();
-  for (const auto& f : r.residuals) res.push_back({{"feature", f.feature}, {"residual_px", f.residual_px}, {"weight", f.weight}});
+  nlohmann::json inliers_per_camera = nlohmann::json::object();
+  for (const std::string& c : a.cameras) inliers_per_camera[c] = 0;
+  for (const auto& f : r.residuals) {
+    res.push_back({{"modality", f.modality}, {"feature", f.feature}, {"residual_px", f.residual_px}, {"weight", f.weight}});
+    if (f.weight <= 0) continue;
+    for (const std::string& c : a.cameras) {
+      if (a.cameras.size() == 1 || f.modality == a.model + " contour in " + c) inliers_per_camera[c] = inliers_per_camera[c].get<int>() + 1;
+    }
+  }
+  j["inliers_per_camera"] = inliers_per_camera;
   j["residuals"] = res;
   write_file_atomically(a.out, j.dump(1) + "\n");
   std::cout << a.out << '\n';
@@ -93,8 +115,12 @@ void add_register_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "register", "Register a scene model in a camera image (contour modality), from its pose in the scene");
   cmd->add_option("--scene", a->scene, "Scene file (JSON, see docs/scene-format.md)")->required();
-  cmd->add_option("--camera", a->camera, "Name of the scene camera that took the image")->required();
-  cmd->add_option("--image", a->image, "The camera image (8-bit grey or BGR, or 16-bit grey)")->required();
+  cmd->add_option("--camera", a->cameras,
+                  "Name of the scene camera that took the image; repeat --camera and --image to register in "
+                  "several cameras at once (one pose from all their features)")
+      ->required();
+  cmd->add_option("--image", a->images, "The camera image (8-bit grey or BGR, or 16-bit grey), one per --camera")
+      ->required();
   cmd->add_option("--model", a->model, "Name of the scene model to register")->required();
   cmd->add_option("--out", a->out, "Result (JSON): world_from_model, e_av_px, iterations, converged, ...")->required();
   cmd->add_option("--max-iterations", a->max_iterations, "Servo iterations per round")->check(CLI::Range(1, 1000));

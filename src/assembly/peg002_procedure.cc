@@ -56,7 +56,8 @@ tracking::SceneRegistrationOptions Peg002Options::default_registration() {
   o.servo.dof = {true, false, true, false, false, false};
   // Occlusion by the facing test alone: nothing stands between CCD-3 and the rod's end (the block
   // is behind it, the gripper below it in the image). Ray-cast occlusion registers the same on 40
-  // benches (docs/procedure-peg002.md), at one BVH build per registration.
+  // benches (docs/procedure-peg002.md), at one BVH build per registration; it helps with several
+  // cameras (register_scene_model_in_views).
   o.occlusion = tracking::Occlusion::kNone;
   o.servo.max_iterations = 30;
   return o;

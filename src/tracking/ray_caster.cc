@@ -634,7 +634,12 @@ void RayCaster::visible(const Camera& camera, std::span<const Eigen::Vector3d> p
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     if (lanes == kPacket) {
-      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      // Incoherent: these rays start at scattered surface points. Embree 3.13.5's coherent
+      // occlusion path (RTC_INTERSECT_CONTEXT_FLAG_COHERENT) spun for ever on an ordinary packet
+      // of them, after an earlier registration in the same process (the hang peg002 saw;
+      // RegistrationOnTheSimulatedBench.RodInThreeCamerasFixesTheDepthAlongCcd3 hung there every
+      // time); the same packet alone never hung.
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
       rtcOccluded16(valid, impl_->top, &context, &p);
     } else {
       for (int k = 0; k < lanes; ++k) {

@@ -1,6 +1,8 @@
 // Registration of one scene model in one image: see registration_scene.h.
 #include "tracking/registration_scene.h"
 
+#include <memory>
+
 #include "core/error.h"
 #include "core/log.h"
 
@@ -16,26 +18,44 @@ void SceneRegistrationOptions::check() const {
   if (!(round_tolerance_mm >= 0)) throw Error("scene registration options: round_tolerance_mm must be >= 0");
 }
 
-RegistrationResult register_scene_model(const Scene& scene, const std::string& camera_name,
-                                        const std::string& model_name, const cv::Mat& image,
-                                        Renderer* renderer, const SceneRegistrationOptions& o) {
+namespace {
+
+RegistrationResult register_in_views(const Scene& scene, const std::vector<RegistrationView>& views,
+                                     const std::string& model_name, Renderer* renderer,
+                                     const SceneRegistrationOptions& o, bool one_camera_names) {
   o.check();
-  const Camera& camera = scene.camera(camera_name);
+  if (views.empty()) throw Error("scene registration of '" + model_name + "': no camera views");
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    scene.camera(views[i].camera);  // throws naming the cameras there are
+    for (std::size_t j = 0; j < i; ++j) {
+      if (views[j].camera == views[i].camera) {
+        throw Error("scene registration of '" + model_name + "': camera '" + views[i].camera + "' given twice");
+      }
+    }
+  }
   const SceneModel& target = scene.model(model_name);
   auto contour_model = std::make_shared<const ContourModel>(ContourModel::build(*target.model, o.contour_model));
-  ContourModality contour(contour_model, camera, o.contour, model_name + " contour");
-  contour.set_image(image);
+  std::vector<std::unique_ptr<ContourModality>> contours;
+  std::vector<RegistrationModality*> modalities;
+  for (const RegistrationView& v : views) {
+    const std::string name = one_camera_names ? model_name + " contour" : model_name + " contour in " + v.camera;
+    contours.push_back(std::make_unique<ContourModality>(contour_model, scene.camera(v.camera), o.contour, name));
+    contours.back()->set_image(v.image);
+    modalities.push_back(contours.back().get());
+  }
   if (o.occlusion == Occlusion::kDepthRender && renderer == nullptr)
     throw Error("scene registration: depth-render occlusion needs a renderer");
   Scene working = scene;
   std::unique_ptr<RayCaster> caster;
-  std::unique_ptr<RayCasterVisibility> cast_visibility;
+  std::vector<std::unique_ptr<RayCasterVisibility>> cast_visibility;
   int caster_index = -1;
   if (o.occlusion == Occlusion::kRayCast) {
     caster = std::make_unique<RayCaster>(scene);
     caster_index = caster->model_index(model_name);
-    cast_visibility = std::make_unique<RayCasterVisibility>(*caster, camera, o.ray_cast);
-    contour.set_visibility(cast_visibility->test());
+    for (const auto& c : contours) {
+      cast_visibility.push_back(std::make_unique<RayCasterVisibility>(*caster, c->camera(), o.ray_cast));
+      c->set_visibility(cast_visibility.back()->test());
+    }
   }
   Eigen::Isometry3d pose = target.world_from_model;
   RegistrationResult result;
@@ -43,18 +63,22 @@ RegistrationResult register_scene_model(const Scene& scene, const std::string& c
   for (int round = 0; round < o.max_rounds; ++round) {
     if (caster) {
       caster->set_world_from_model(caster_index, pose);
-      result = register_pose({&contour}, pose, o.servo);
+      result = register_pose(modalities, pose, o.servo);
     } else if (o.occlusion == Occlusion::kDepthRender) {
       working.model(model_name).world_from_model = pose;
       RenderRequest req;
       req.color = false;
       req.depth = true;
-      DepthMapVisibility vis(camera, renderer->render(working, camera, req).depth_mm, o.visibility);
-      contour.set_visibility(vis.test());
-      result = register_pose({&contour}, pose, o.servo);
-      contour.set_visibility({});
+      std::vector<std::unique_ptr<DepthMapVisibility>> depth_visibility;
+      for (const auto& c : contours) {
+        depth_visibility.push_back(std::make_unique<DepthMapVisibility>(
+            c->camera(), renderer->render(working, c->camera(), req).depth_mm, o.visibility));
+        c->set_visibility(depth_visibility.back()->test());
+      }
+      result = register_pose(modalities, pose, o.servo);
+      for (const auto& c : contours) c->set_visibility({});
     } else {
-      result = register_pose({&contour}, pose, o.servo);
+      result = register_pose(modalities, pose, o.servo);
     }
     iterations += result.iterations;
     const double moved = (result.world_from_model.translation() - pose.translation()).norm();
@@ -66,6 +90,20 @@ RegistrationResult register_scene_model(const Scene& scene, const std::string& c
   }
   result.iterations = iterations;  // over all rounds
   return result;
+}
+
+}  // namespace
+
+RegistrationResult register_scene_model(const Scene& scene, const std::string& camera_name,
+                                        const std::string& model_name, const cv::Mat& image,
+                                        Renderer* renderer, const SceneRegistrationOptions& o) {
+  return register_in_views(scene, {{camera_name, image}}, model_name, renderer, o, true);
+}
+
+RegistrationResult register_scene_model_in_views(const Scene& scene, const std::vector<RegistrationView>& views,
+                                                 const std::string& model_name, Renderer* renderer,
+                                                 const SceneRegistrationOptions& o) {
+  return register_in_views(scene, views, model_name, renderer, o, views.size() == 1);
 }
 
 }  // namespace loupe::tracking

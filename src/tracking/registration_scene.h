@@ -1,11 +1,12 @@
 #pragma once
-// Registers one model of a scene in one camera image through the contour modality: what
-// `loupe register` does, and what a procedure does per frame. The model's pose in the scene is
-// the start. Occlusion of the contour samples by the scene (the model itself included) comes
+// Registers one model of a scene in one camera image, or in several cameras' images at once,
+// through the contour modality: what `loupe register` does, and what a procedure does per frame.
+// The model's pose in the scene is the start. Occlusion of the contour samples by the scene (the model itself included) comes
 // from the ray caster at the current estimate (default), or from a depth render of the scene
 // (one per round, never inside the servo loop); rounds repeat until the pose settles.
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "render/renderer.h"
 #include "render/scene.h"
@@ -35,5 +36,23 @@ struct SceneRegistrationOptions {
 RegistrationResult register_scene_model(const Scene& scene, const std::string& camera_name,
                                         const std::string& model_name, const cv::Mat& image,
                                         Renderer* renderer, const SceneRegistrationOptions& options = {});
+
+// One camera's image for a registration in several cameras: `camera` names a scene camera (as
+// calibrated), `image` is its frame.
+struct RegistrationView {
+  std::string camera;
+  cv::Mat image;
+};
+
+// One pose from every view together: each view's contour features, through its own camera, are
+// stacked in one servo, and occlusion is tested per view as above. A camera looking 45 deg down
+// fixes a point's position across its view but hardly its depth; a second camera from the side
+// fixes that (paper 002's CCD-3 with the eye-to-hand CCD-2 and CCD-1: the rod's hole 130-220 um
+// off along CCD-3's ray alone, within 5 um with the three; tests/tracking/gl). The modalities are
+// named "MODEL contour in CAMERA" (their residuals say which camera). With one view this is
+// register_scene_model. Throws loupe::Error for no views, a camera named twice, or as above.
+RegistrationResult register_scene_model_in_views(const Scene& scene, const std::vector<RegistrationView>& views,
+                                                 const std::string& model_name, Renderer* renderer,
+                                                 const SceneRegistrationOptions& options = {});
 
 }  // namespace loupe::tracking

@@ -79,6 +79,44 @@ TEST(RegisterCli, RegistersARenderedShiftedRodBack) {
   fs::remove_all(dir);
 }
 
+// The same shifted rod in CCD-3 and the side camera CCD-2 at once: CCD-2 looks along X, so it sees
+// the rod's Y that CCD-3's 45-degree view confuses with Z; the depth along CCD-3's ray, some 30 um
+// loose from CCD-3 alone, comes within half a CCD-2 pixel (12 um/px; measured 4.6 um, 3.3 with
+// CCD-1 as well).
+TEST(RegisterCli, RegistersTheRodInTwoCamerasAtOnce) {
+  const fs::path dir = temp_dir();
+  const std::array<double, 3> shift{0.025, 0.015, -0.02};
+  const fs::path scene = shifted_scene(dir, shift);
+  for (const char* camera : {"CCD-3", "CCD-2"}) {
+    const auto render = testing::run_loupe("render --scene '" + scene.string() + "' --camera " + camera + " --out '" +
+                                           (dir / (std::string(camera) + ".png")).string() + "'");
+    ASSERT_EQ(render.exit_code, 0) << render.output;
+  }
+  const fs::path result = dir / "result.json";
+  const auto reg = testing::run_loupe("register --scene '" + (source_dir() / "assets/scenes/paper002.json").string() +
+                                      "' --camera CCD-3 --image '" + (dir / "CCD-3.png").string() +
+                                      "' --camera CCD-2 --image '" + (dir / "CCD-2.png").string() +
+                                      "' --model rod --out '" + result.string() + "'");
+  ASSERT_EQ(reg.exit_code, 0) << reg.output;
+  std::ifstream in(result);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_FALSE(j["lost"].get<bool>()) << j["lost_reason"];
+  EXPECT_EQ(j["cameras"], nlohmann::json::array({"CCD-3", "CCD-2"}));
+  EXPECT_FALSE(j.contains("camera"));
+  EXPECT_GT(j["inliers_per_camera"]["CCD-3"].get<int>(), 20);
+  EXPECT_GT(j["inliers_per_camera"]["CCD-2"].get<int>(), 20);
+  const auto& m = j["world_from_model"];
+  const double ex = m[0][3].get<double>() - (0.0 + shift[0]);
+  const double ey = m[1][3].get<double>() - (-20.0 + shift[1]);
+  const double ez = m[2][3].get<double>() - (0.04419 + shift[2]);
+  std::printf("[register two cameras] error x %.2f, y %.2f, z %.2f um; along CCD-3's ray %.2f um\n", 1000 * ex, 1000 * ey,
+              1000 * ez, 1000 * (0.7071 * ey - 0.7071 * ez));
+  EXPECT_LT(std::abs(ex), 0.002) << ex;
+  EXPECT_LT(std::abs(0.7071 * ey - 0.7071 * ez), 0.006) << ey << " " << ez;
+  EXPECT_LT(std::abs(0.7071 * ey + 0.7071 * ez), 0.002) << ey << " " << ez;
+  fs::remove_all(dir);
+}
+
 TEST(RegisterCli, BadInputNamesTheProblem) {
   const fs::path dir = temp_dir();
   const std::string scene = (source_dir() / "assets/scenes/paper002.json").string();
@@ -106,6 +144,10 @@ TEST(RegisterCli, BadInputNamesTheProblem) {
                          "' --model rod");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_THAT(r.output, HasSubstr("--out"));
+  r = testing::run_loupe("register --scene '" + scene + "' --camera CCD-3 --camera CCD-2 --image '" + small.string() +
+                         "' --model rod --out '" + out + "'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("give one --image per --camera"));
   EXPECT_FALSE(fs::exists(out));
   fs::remove_all(dir);
 }

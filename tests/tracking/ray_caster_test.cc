@@ -473,10 +473,11 @@ TEST(RayCaster, BadInputIsAnErrorThatNamesIt) {
   }
 }
 
-// The registration servo's pattern (peg002 saw rtcOccluded16 "hang now and then" inside it): a caster
-// made per registration, the rod moved between rounds, batches of every size (partial packets go ray
-// by ray), from two threads at once. Each batch must equal the points asked one at a time, and no
-// thread may stall (the watchdog names it instead of leaving ctest to time out).
+// The registration servo's pattern: a caster made per registration, the rod moved between rounds,
+// batches of every size (partial packets go ray by ray), from two threads at once. Each batch must
+// equal the points asked one at a time, and no thread may stall (the watchdog names it instead of
+// leaving ctest to time out). The hang peg002 saw needed an earlier registration in the process:
+// RegistrationOnTheSimulatedBench.RodInThreeCamerasFixesTheDepthAlongCcd3 keeps that one.
 TEST(RayCaster, ConcurrentCastersAnswerBatchesOfAnySizeAsPointByPoint) {
   const Scene scene = paper002_scene();
   const Camera& camera = scene.camera("CCD-3");

@@ -7,17 +7,26 @@
 // pose is the NOMINAL rod pose of the scene file, perturbed by (30, -25, 20) um and 0.15 deg.
 // Occlusion: the ray caster's visibility query on the nominal scene with the rod at the current
 // estimate (updated before each frame), inside the loop: nothing is rendered by the tracker.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <condition_variable>
 #include <cstdlib>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
 #include "hw/simulated_bench.h"
 #include "render/egl_context.h"
 #include "tracking/ray_caster.h"
 #include "tracking/contour_modality.h"
+#include "tracking/registration_scene.h"
 #include "tracking/registration_servo.h"
 
 namespace loupe::tracking {
@@ -138,6 +147,92 @@ TEST(RegistrationOnTheSimulatedBench, RodAt3And5UmPerPixel) {
     EXPECT_LE(o.hole_lateral_um, 15.0) << tag;
     EXPECT_LE(o.lost_frames, 1) << tag;
   }
+}
+
+// The rod in CCD-3 (45 deg down, 3 um/px), the side camera CCD-2 and CCD-1 from above (12-13 um/px)
+// at once, each camera with calibrated()'s error, from the same perturbed start, with ray-cast
+// occlusion (the gripper and peg stand in front of the rod in CCD-2): issue 15's depth along CCD-3's
+// ray within 5 um. CCD-3 alone, with all six degrees of freedom, is printed beside it.
+//
+// It first tracks the rod in CCD-3 alone at 5 um/px, as RodAt3And5UmPerPixel does: after that, in
+// the same process, Embree's coherent occlusion path spun for ever inside the CCD-3-alone
+// registration below (every run; never without the earlier tracking). The watchdog turns a hang
+// into a failure that says so.
+TEST(RegistrationOnTheSimulatedBench, RodInThreeCamerasFixesTheDepthAlongCcd3) {
+  std::mutex m;
+  std::condition_variable cv;
+  bool finished = false;
+  std::thread watchdog([&] {
+    std::unique_lock lock(m);
+    if (!cv.wait_for(lock, std::chrono::seconds(180), [&] { return finished; })) {
+      std::fprintf(stderr, "registration hung: not done within 180 s (the ray caster's occlusion query?)\n");
+      std::abort();
+    }
+  });
+  register_at_zoom(0.8, "5um_px before the three cameras");
+  hw::SimulatedBench bench(hw::load_bench_config(source_dir() / "assets/benches/paper002.json"), &context());
+  bench.set_zoom("CCD-3", 4.0 / 3.0);
+  const hw::SimulatedWorld& world = bench.world();
+  Scene scene = world.nominal_scene();
+  std::vector<RegistrationView> views;
+  for (const char* name : {"CCD-3", "CCD-2", "CCD-1"}) {
+    for (Camera& c : scene.cameras) {
+      if (c.name == name) c = calibrated(world.true_camera(name));
+    }
+    views.push_back({name, bench.camera(name).grab().image});
+  }
+  SceneModel& rod = scene.model("rod");
+  Vector6d offset;
+  offset << 0.030, -0.025, 0.020, 0.15 * kDeg, -0.1 * kDeg, 0.1 * kDeg;
+  const Eigen::Isometry3d nominal = rod.world_from_model;
+  scene.model("rod").world_from_model = apply_twist(nominal, offset, nominal.translation());
+  const Eigen::Vector3d hole = rod.model->datum("hole_centre").point;
+  const Eigen::Vector3d truth = world.true_scene().model("rod").world_from_model * hole;
+  const Eigen::Vector3d ray = (truth - world.true_camera("CCD-3").cam_from_world.inverse().translation()).normalized();
+  SceneRegistrationOptions o;  // ray-cast occlusion, all six degrees of freedom
+  auto report = [&](const RegistrationResult& r, const char* tag) {
+    const Eigen::Vector3d err = r.world_from_model * hole - truth;
+    const double along = 1000 * err.dot(ray), lateral = 1000 * (err - err.dot(ray) * ray).norm();
+    std::map<std::string, int> per_camera;
+    for (const FeatureResidual& f : r.residuals) per_camera[f.modality] += f.weight > 0;
+    std::printf("[registration] %s: e_av %.3f px, %d iterations, hole centre along CCD-3's ray %.2f um, across it %.2f um;",
+                tag, r.e_av_px, r.iterations, along, lateral);
+    for (const auto& [m, n] : per_camera) std::printf(" %s %d", m.c_str(), n);
+    std::printf("\n");
+    return std::pair{along, lateral};
+  };
+  report(register_scene_model_in_views(scene, {views[0]}, "rod", nullptr, o), "CCD-3 alone");
+  const RegistrationResult r = register_scene_model_in_views(scene, views, "rod", nullptr, o);
+  const auto [along, lateral] = report(r, "CCD-3 + CCD-2 + CCD-1");
+  EXPECT_FALSE(r.lost) << r.lost_reason;
+  EXPECT_LE(std::abs(along), 5.0);
+  EXPECT_LE(lateral, 15.0);  // as RodAt3And5UmPerPixel: the contour's lateral bias is not the point here
+  EXPECT_LE(r.e_av_px, 1.0);
+  std::set<std::string> cameras;
+  for (const FeatureResidual& f : r.residuals) cameras.insert(f.modality);
+  EXPECT_EQ(cameras, (std::set<std::string>{"rod contour in CCD-1", "rod contour in CCD-2", "rod contour in CCD-3"}));
+  {
+    std::lock_guard lock(m);
+    finished = true;
+  }
+  cv.notify_one();
+  watchdog.join();
+}
+
+TEST(RegistrationInViews, BadViewsAreErrorsThatNameThem) {
+  const Scene scene = load_scene(source_dir() / "assets/scenes/paper002.json");
+  const cv::Mat image(2050, 2448, CV_8UC1, cv::Scalar(0));
+  auto message = [&](const std::vector<RegistrationView>& views) {
+    try {
+      register_scene_model_in_views(scene, views, "rod", nullptr);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(message({}), ::testing::HasSubstr("no camera views"));
+  EXPECT_THAT(message({{"CCD-3", image}, {"CCD-3", image}}), ::testing::HasSubstr("camera 'CCD-3' given twice"));
+  EXPECT_THAT(message({{"CCD-3", image}, {"CCD-9", image}}), ::testing::HasSubstr("CCD-9"));
 }
 
 }  // namespace
