@@ -4,9 +4,13 @@
 //               or one by one (rtcIntersect1).
 //   Incoherent: rays between random points around the sphere (cast_rays).
 //   Visibility: 300 random points of the sphere's surface seen by the camera (rtcOccluded16).
+//   Raw Embree: the same image's rays, made before timing, through Embree's own API in 4 x 4 tiles
+//               (rtcIntersect16, coherent), on the sphere as a plain scene and as an instance
+//               like the ray caster's: the bound for cast_grid, in the same run.
 // Each benchmark counts all rays, hits and misses (the hit ratio is reported); "Mrays" is a rate
 // per CPU second of the calling thread (the only one casting), shown as Mrays=N/s.
 #include <benchmark/benchmark.h>
+#include <embree3/rtcore.h>
 
 #include <cmath>
 #include <memory>
@@ -165,6 +169,117 @@ void BM_Visibility300Points(benchmark::State& state) {
   state.SetLabel("rtcOccluded16, 300 points on the sphere");
 }
 BENCHMARK(BM_Visibility300Points)->Unit(benchmark::kMicrosecond);
+
+// The image's rays in 4 x 4 tiles, as cast_grid orders them (unit directions from the centre).
+struct TiledRays {
+  std::vector<Eigen::Vector3f> directions;
+  Eigen::Vector3f origin;
+};
+
+TiledRays tiled_rays(const Camera& camera) {
+  TiledRays t;
+  const Eigen::Isometry3d world_from_cam = camera.cam_from_world.inverse();
+  t.origin = world_from_cam.translation().cast<float>();
+  for (int ty = 0; ty < camera.height; ty += 4) {
+    for (int tx = 0; tx < camera.width; tx += 4) {
+      for (int j = 0; j < 4; ++j) {
+        for (int i = 0; i < 4; ++i) {
+          const Eigen::Vector3d d = camera.pinhole().unproject(Eigen::Vector2d(tx + i, ty + j));
+          t.directions.push_back((world_from_cam.linear() * d).normalized().cast<float>());
+        }
+      }
+    }
+  }
+  return t;
+}
+
+// Embree directly: one device, the sphere's triangles, as a plain scene (instanced = false) or
+// placed in a top-level scene as one instance, as the ray caster builds it.
+struct RawScene {
+  RTCDevice device = rtcNewDevice(nullptr);
+  RTCScene mesh = nullptr, top = nullptr;
+
+  RawScene(const Part& part, bool instanced) {
+    mesh = rtcNewScene(device);
+    rtcSetSceneBuildQuality(mesh, RTC_BUILD_QUALITY_HIGH);
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), part.positions.size()));
+    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                               3 * sizeof(unsigned), part.triangle_count()));
+    for (std::size_t k = 0; k < part.positions.size(); ++k) {
+      for (int c = 0; c < 3; ++c) v[3 * k + static_cast<std::size_t>(c)] = part.positions[k][c];
+    }
+    std::copy(part.indices.begin(), part.indices.end(), idx);
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(mesh, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(mesh);
+    if (!instanced) return;
+    top = rtcNewScene(device);
+    rtcSetSceneFlags(top, RTC_SCENE_FLAG_DYNAMIC);
+    rtcSetSceneBuildQuality(top, RTC_BUILD_QUALITY_LOW);
+    RTCGeometry inst = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(inst, mesh);
+    const float identity[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
+    rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, identity);
+    rtcCommitGeometry(inst);
+    rtcAttachGeometry(top, inst);
+    rtcReleaseGeometry(inst);
+    rtcCommitScene(top);
+  }
+  ~RawScene() {
+    if (top != nullptr) rtcReleaseScene(top);
+    rtcReleaseScene(mesh);
+    rtcReleaseDevice(device);
+  }
+  RTCScene scene() const { return top != nullptr ? top : mesh; }
+};
+
+void BM_RawEmbreeCoherentImage(benchmark::State& state) {
+  Fixture& f = fixture();
+  const bool instanced = state.range(0) != 0;
+  const RawScene raw(f.sphere->parts[0], instanced);
+  const TiledRays rays = tiled_rays(f.camera);
+  const std::size_t n = rays.directions.size();
+  std::size_t hits = 0;
+  alignas(64) int valid[16];
+  std::fill(std::begin(valid), std::end(valid), -1);
+  for (auto _ : state) {
+    hits = 0;
+    for (std::size_t base = 0; base < n; base += 16) {
+      alignas(64) RTCRayHit16 p;
+      for (int k = 0; k < 16; ++k) {
+        const Eigen::Vector3f& d = rays.directions[base + static_cast<std::size_t>(k)];
+        p.ray.org_x[k] = rays.origin.x();
+        p.ray.org_y[k] = rays.origin.y();
+        p.ray.org_z[k] = rays.origin.z();
+        p.ray.dir_x[k] = d.x();
+        p.ray.dir_y[k] = d.y();
+        p.ray.dir_z[k] = d.z();
+        p.ray.tnear[k] = 0.0f;
+        p.ray.tfar[k] = 1e3f;
+        p.ray.time[k] = 0.0f;
+        p.ray.mask[k] = 0xFFFFFFFFu;
+        p.ray.id[k] = static_cast<unsigned>(k);
+        p.ray.flags[k] = 0;
+        p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+      }
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      rtcIntersect16(valid, raw.scene(), &context, &p);
+      for (int k = 0; k < 16; ++k) hits += p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? 1 : 0;
+    }
+    benchmark::DoNotOptimize(hits);
+  }
+  state.counters["Mrays"] =
+      benchmark::Counter(static_cast<double>(n) * 1e-6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["hit_ratio"] = static_cast<double>(hits) / static_cast<double>(n);
+  state.SetLabel(instanced ? "raw rtcIntersect16 4x4 tiles, one instance" : "raw rtcIntersect16 4x4 tiles, plain scene");
+}
+BENCHMARK(BM_RawEmbreeCoherentImage)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
