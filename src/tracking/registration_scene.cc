@@ -1,4 +1,4 @@
-// Registration of one scene model in one image: see registration_scene.h.
+// Registration of one scene model in one or several camera images: see registration_scene.h.
 #include "tracking/registration_scene.h"
 
 #include <memory>

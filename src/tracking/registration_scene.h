@@ -47,7 +47,7 @@ struct RegistrationView {
 // One pose from every view together: each view's contour features, through its own camera, are
 // stacked in one servo, and occlusion is tested per view as above. A camera looking 45 deg down
 // fixes a point's position across its view but hardly its depth; a second camera from the side
-// fixes that (paper 002's CCD-3 with the eye-to-hand CCD-2 and CCD-1: the rod's hole 130-220 um
+// fixes that (paper 002's CCD-3 with the eye-to-hand CCD-2 and CCD-1: the rod's hole 40-220 um
 // off along CCD-3's ray alone, within 5 um with the three; tests/tracking/gl). The modalities are
 // named "MODEL contour in CAMERA" (their residuals say which camera). With one view this is
 // register_scene_model. Throws loupe::Error for no views, a camera named twice, or as above.
