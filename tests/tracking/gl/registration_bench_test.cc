@@ -149,6 +149,36 @@ TEST(RegistrationOnTheSimulatedBench, RodAt3And5UmPerPixel) {
   }
 }
 
+// Aborts the test program, saying so, when the scope it guards has not ended within `limit`: a
+// hang becomes a failure that names itself instead of a ctest timeout. Ends with its scope (also
+// when a test throws).
+class HangWatchdog {
+ public:
+  explicit HangWatchdog(std::chrono::seconds limit)
+      : thread_([this, limit] {
+          std::unique_lock lock(mutex_);
+          if (!ended_cv_.wait_for(lock, limit, [this] { return ended_; })) {
+            std::fprintf(stderr, "registration hung: not done within %lld s (the ray caster's occlusion query?)\n",
+                         static_cast<long long>(limit.count()));
+            std::abort();
+          }
+        }) {}
+  ~HangWatchdog() {
+    {
+      std::lock_guard lock(mutex_);
+      ended_ = true;
+    }
+    ended_cv_.notify_one();
+    thread_.join();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable ended_cv_;
+  bool ended_ = false;
+  std::thread thread_;  // last: starts once the members it waits on exist
+};
+
 // The rod in CCD-3 (45 deg down, 3 um/px), the side camera CCD-2 and CCD-1 from above (12-13 um/px)
 // at once, each camera with calibrated()'s error, from the same perturbed start, with ray-cast
 // occlusion (the gripper and peg stand in front of the rod in CCD-2): issue 15's depth along CCD-3's
@@ -159,16 +189,7 @@ TEST(RegistrationOnTheSimulatedBench, RodAt3And5UmPerPixel) {
 // registration below (every run; never without the earlier tracking). The watchdog turns a hang
 // into a failure that says so.
 TEST(RegistrationOnTheSimulatedBench, RodInThreeCamerasFixesTheDepthAlongCcd3) {
-  std::mutex m;
-  std::condition_variable cv;
-  bool finished = false;
-  std::thread watchdog([&] {
-    std::unique_lock lock(m);
-    if (!cv.wait_for(lock, std::chrono::seconds(180), [&] { return finished; })) {
-      std::fprintf(stderr, "registration hung: not done within 180 s (the ray caster's occlusion query?)\n");
-      std::abort();
-    }
-  });
+  const HangWatchdog watchdog(std::chrono::seconds(180));
   register_at_zoom(0.8, "5um_px before the three cameras");
   hw::SimulatedBench bench(hw::load_bench_config(source_dir() / "assets/benches/paper002.json"), &context());
   bench.set_zoom("CCD-3", 4.0 / 3.0);
@@ -211,12 +232,6 @@ TEST(RegistrationOnTheSimulatedBench, RodInThreeCamerasFixesTheDepthAlongCcd3) {
   std::set<std::string> cameras;
   for (const FeatureResidual& f : r.residuals) cameras.insert(f.modality);
   EXPECT_EQ(cameras, (std::set<std::string>{"rod contour in CCD-1", "rod contour in CCD-2", "rod contour in CCD-3"}));
-  {
-    std::lock_guard lock(m);
-    finished = true;
-  }
-  cv.notify_one();
-  watchdog.join();
 }
 
 TEST(RegistrationInViews, BadViewsAreErrorsThatNameThem) {
