@@ -12,6 +12,7 @@
 #include "core/units.h"
 #include "hw/simulated_bench.h"
 #include "tracking/bright_rod_axis.h"
+#include "tracking/bright_rod_end.h"
 #include "tracking/line_extractor.h"
 #include "tracking/profile_edge_search.h"
 #include "tracking/ray_caster.h"
@@ -700,33 +701,20 @@ Eigen::Vector3d Peg002Procedure::peg_tip_from_image(const cv::Mat& image, const 
   const tracking::RodAxis found = tracking::find_bright_rod_axis(image, search);
   if (!found.ok()) throw Error("missing features: the peg's silhouettes in " + options_.ccd3 + ": " + found.failure);
   const Line2d& axis = found.axis;
-  const Eigen::Vector2d along = axis.direction();  // towards the tip
   const double width_px = found.width_px;
   // The end: the steepest fall of brightness along the axis, within the search from the prediction.
-  cv::Mat smooth;
-  cv::GaussianBlur(image, smooth, cv::Size(0, 0), 1.0);
-  const Eigen::Vector2d start = axis.project(pe);
-  double best = 0, best_t = 0;
-  std::vector<double> g;
-  for (double t = -m; t <= m; t += 0.5) g.push_back(grey_at(smooth, start + t * along));
-  // The fall over 2 px (samples every 0.5 px), sub-pixel by a parabola through its peak.
-  auto fall = [&](std::size_t i) { return i >= 2 && i + 2 < g.size() ? g[i - 2] - g[i + 2] : 0.0; };
-  for (std::size_t i = 2; i + 2 < g.size(); ++i) {
-    const double d = fall(i);  // bright peg behind, dark background ahead
-    if (d > best) {
-      best = d;
-      const double dm = fall(i - 1), dp = fall(i + 1), den = dm - 2 * d + dp;
-      const double shift = std::abs(den) > 1e-9 ? std::clamp(0.5 * (dm - dp) / den, -0.5, 0.5) : 0.0;
-      best_t = -m + 0.5 * (static_cast<double>(i) + shift);
-    }
-  }
-  if (best < options_.min_peg_contrast / 3) throw Error("missing features: the peg's tip in " + options_.ccd3 + " has no edge");
-  const Eigen::Vector2d end_px = start + best_t * along;
+  tracking::RodEndSearch end_search;
+  end_search.around = pe;
+  end_search.search_px = m;
+  end_search.min_step = options_.min_peg_contrast / 3;
+  const tracking::RodEnd end = tracking::find_bright_rod_end(image, axis, end_search);
+  if (!end.ok()) throw Error("missing features: the peg's tip in " + options_.ccd3 + " has no edge (" + end.failure + ")");
+  const Eigen::Vector2d end_px = end.end_px;
   const Ray ray = cam.unproject(end_px);
   if (std::abs(ray.direction.y()) < 1e-6) throw Error("peg002: CCD-3 looks across the peg");
   const Eigen::Vector3d on_rim = ray.origin + ((rim.y() - ray.origin.y()) / ray.direction.y()) * ray.direction;
   info = {{"end_px", {end_px.x(), end_px.y()}}, {"width_px", width_px}, {"axis_rms_px", found.rms_px},
-          {"axis_stations", found.used}, {"predicted_px", {pe.x(), pe.y()}}, {"edge_step", best}};
+          {"axis_stations", found.used}, {"predicted_px", {pe.x(), pe.y()}}, {"edge_step", end.step}};
   if (simulated_) {
     // Where the true camera shows the true rim point, and where the calibrated camera puts it:
     // the image measurement's own error against the calibration's.
