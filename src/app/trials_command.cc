@@ -45,6 +45,7 @@ struct TrialsArgs {
   int jobs = 1;
   bool same_bench = false;
   std::string shard = "1/1";
+  double deviation_scale = 1.0;  // the benches as made, against the tolerances their file declares
 };
 
 struct MergeArgs {
@@ -101,9 +102,16 @@ GlContext& worker_context() {
   return *context;
 }
 
+// The bench file, its benches made with --deviation-scale times the departures it declares.
+hw::BenchConfig bench_as_made(const std::filesystem::path& file, const TrialsArgs& a) {
+  hw::BenchConfig c = hw::load_bench_config(file);
+  c.truth.deviation_scale *= a.deviation_scale;
+  return c;
+}
+
 void run_align000_trials(const TrialsArgs& a) {
   const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper000.json" : a.bench;
-  const hw::BenchConfig base = hw::load_bench_config(bench_file);
+  const hw::BenchConfig base = bench_as_made(bench_file, a);
   assembly::Align000TrialOptions options;
   options.procedure = a.controller == "paper" ? assembly::Align000Options::paper() : assembly::Align000Options::fast();
   options.procedure.keep_snapshots = false;
@@ -165,6 +173,7 @@ void run_align000_trials(const TrialsArgs& a) {
   so.extra = {{"seed", a.seed},
               {"bench", bench_file.string()},
               {"bench_per_trial", !a.same_bench},
+              {"deviation_scale", base.truth.deviation_scale},
               {"calibration", a.same_bench ? "the Jacobians calibrated once, on the bench as made by the seed; each trial "
                                              "its own parts, initial poses and noise"
                                            : "each trial its own bench as made by its seed (cameras, stages, parts, "
@@ -189,7 +198,7 @@ void run_align000_trials(const TrialsArgs& a) {
 // operator calibrates CCD-3 (Zhang from imaged boards, then the procedure's virtual camera).
 void run_peg002_trials(const TrialsArgs& a) {
   const std::filesystem::path bench_file = a.bench.empty() ? default_asset_dir() / "benches" / "paper002.json" : a.bench;
-  const hw::BenchConfig base = hw::load_bench_config(bench_file);
+  const hw::BenchConfig base = bench_as_made(bench_file, a);
   assembly::Peg002TrialOptions options;
   options.um_per_px = a.um_per_px;
   options.calibration_target_model = default_asset_dir() / "models" / "chessboard.glb";
@@ -223,6 +232,7 @@ void run_peg002_trials(const TrialsArgs& a) {
   so.extra = {{"seed", a.seed},
               {"bench", bench_file.string()},
               {"bench_per_trial", !a.same_bench},
+              {"deviation_scale", base.truth.deviation_scale},
               {"um_per_px", a.um_per_px},
               {"definitions",
                {{"registration_error_px", "mean over the rod's and block's feature points of |calibrated projection of the "
@@ -276,6 +286,11 @@ void add_trials_command(CLI::App& app) {
   cmd->add_option("--shard", args->shard,
                   "K/N: run every N-th trial from the K-th (1 <= K <= N), with the seeds of the whole run; join the "
                   "folders with `loupe trials merge`")
+      ->capture_default_str();
+  cmd->add_option("--deviation-scale", args->deviation_scale,
+                  "Make each bench with this many times the departures from nominal its file declares (cameras, "
+                  "optics, stages, parts); the procedures keep the declared tolerances")
+      ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
 

@@ -31,8 +31,10 @@ hw::BenchConfig align000_trial_bench(const hw::BenchConfig& base, std::uint64_t 
     c.seed = *options.bench_seed;
     c.truth.part_seed = seed % (std::uint64_t{1} << 53);  // bench files take seeds below 2^53
   }
-  c.truth.part_rotation_deg = options.initial_rotation_sigma_deg;
-  c.truth.part_position_mm = options.initial_position_sigma_mm;
+  // The parts' initial spread is where they are fed, not a tolerance of the bench as made: it
+  // stays as asked whatever the bench's deviation_scale (which multiplies every sigma).
+  c.truth.part_rotation_deg = options.initial_rotation_sigma_deg / c.truth.deviation_scale;
+  c.truth.part_position_mm = options.initial_position_sigma_mm / c.truth.deviation_scale;
   std::uint64_t k = 0;
   for (auto& cam : c.cameras) {
     if (cam.imaging.is_null()) cam.imaging = nlohmann::json::object();

@@ -91,6 +91,10 @@ TrialRecord to_trial_record(const Peg002Outcome& o, int index) {
 Peg002Trial::Peg002Trial(const hw::BenchConfig& base, std::uint64_t seed, const Peg002TrialOptions& options,
                          GlContext* context, Session* session)
     : config_(peg002_trial_bench(base, seed, options)), seed_(seed), options_(options), session_(session) {
+  // CCD-3's pose prior is the mounting tolerance the bench file declares (not what the simulated
+  // bench was made with, which deviation_scale may have made worse).
+  if (config_.truth.camera_rotation_deg > 0) options_.procedure.camera_rotation_sigma_deg = config_.truth.camera_rotation_deg;
+  if (config_.truth.camera_position_mm > 0) options_.procedure.camera_position_sigma_mm = config_.truth.camera_position_mm;
   options_.check();
   bench_ = std::make_unique<hw::SimulatedBench>(config_, context);
   bench_->set_zoom(options_.procedure.ccd3, options_.zoom());

@@ -94,6 +94,9 @@ class Peg002Trial {
 
   hw::SimulatedBench& bench() { return *bench_; }
   const hw::BenchConfig& config() const { return config_; }
+  // The options the trial runs with: those given, with CCD-3's pose prior taken from the mounting
+  // tolerance the bench file declares.
+  const Peg002TrialOptions& options() const { return options_; }
   const Peg002Procedure* procedure() const { return procedure_.get(); }
 
  private:

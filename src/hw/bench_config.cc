@@ -83,6 +83,17 @@ AxisConfig axis_from_json(const JsonNode& n, const Scene& scene) {
 
 }  // namespace
 
+TruthDeviations TruthDeviations::as_made() const {
+  TruthDeviations d = *this;
+  for (double* sigma : {&d.camera_position_mm, &d.camera_rotation_deg, &d.focal_length_rel, &d.principal_point_px,
+                        &d.part_position_mm, &d.part_rotation_deg, &d.part_scale_rel, &d.axis_misalignment_deg,
+                        &d.axis_scale_rel}) {
+    *sigma *= deviation_scale;
+  }
+  d.deviation_scale = 1.0;
+  return d;
+}
+
 BenchConfig load_bench_config(const std::filesystem::path& file) {
   const JsonDocument doc(file);
   const JsonNode root = doc.root();
@@ -112,6 +123,12 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
         {"axis_misalignment_sigma_deg", &d.axis_misalignment_deg},
         {"axis_scale_sigma_rel", &d.axis_scale_rel}};
     for (const std::string& k : t->keys()) {
+      if (k == "deviation_scale") {
+        const JsonNode& n = t->at(k);
+        d.deviation_scale = n.as_double();
+        if (!(d.deviation_scale > 0 && d.deviation_scale <= 100)) n.fail("expected a number in (0, 100]");
+        continue;
+      }
       if (k == "part_seed") {
         const JsonNode& n = t->at(k);
         if (!n.raw().is_number_unsigned() || n.raw().get<std::uint64_t>() >= (std::uint64_t{1} << 53)) {

@@ -32,6 +32,13 @@ struct TruthDeviations {
   // the bench's: benches with one seed and other part seeds share their cameras and stages as
   // made (one calibration serves them all) and differ in their parts (Monte-Carlo trials).
   std::optional<std::uint64_t> part_seed;
+  // The bench as made departs from its nominal by this many times the standard deviations above
+  // (which stay what the bench file declares: the tolerances a procedure may assume). 3: a bench
+  // made three times worse than declared, to see what a procedure does with it. The same seed
+  // gives the same departures, scaled.
+  double deviation_scale = 1.0;
+  // The standard deviations the simulated world draws from: the declared ones times deviation_scale.
+  TruthDeviations as_made() const;
 };
 
 struct AxisConfig {

@@ -10,16 +10,22 @@ namespace loupe::hw {
 namespace {
 
 // A random rotation of about `sigma_rad` (each axis-angle component N(0, sigma)).
+// Unit draws scaled (the same values as a distribution of that sigma would give), so that a sigma
+// of 0 (a bench as made with deviation_scale 0) is a valid draw.
 Eigen::Matrix3d small_rotation(std::mt19937_64& rng, double sigma_rad) {
-  std::normal_distribution<double> n(0.0, sigma_rad);
-  const Eigen::Vector3d w(n(rng), n(rng), n(rng));
+  std::normal_distribution<double> n(0.0, 1.0);
+  // z first: the order g++ evaluated the arguments of the Vector3d(n(rng), n(rng), n(rng)) this
+  // once was, so that every seed's bench comes out as it always has.
+  const double z = n(rng), y = n(rng), x = n(rng);
+  const Eigen::Vector3d w = sigma_rad * Eigen::Vector3d(x, y, z);
   if (w.norm() == 0) return Eigen::Matrix3d::Identity();
   return Eigen::AngleAxisd(w.norm(), w.normalized()).matrix();
 }
 
 Eigen::Vector3d small_offset(std::mt19937_64& rng, double sigma) {
-  std::normal_distribution<double> n(0.0, sigma);
-  return {n(rng), n(rng), n(rng)};
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double x = n(rng), y = n(rng), z = n(rng);  // in this order
+  return sigma * Eigen::Vector3d(x, y, z);
 }
 
 std::shared_ptr<const Model> scaled_copy(const Model& model, double scale) {
@@ -50,7 +56,7 @@ nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
 
 SimulatedWorld::SimulatedWorld(const BenchConfig& config) : config_(config) {
   std::mt19937_64 rng(config_.seed);
-  const TruthDeviations& d = config_.truth;
+  const TruthDeviations d = config_.truth.as_made();
   std::normal_distribution<double> unit(0.0, 1.0);
 
   // Parts as made: scaled about their own origin, placed slightly off. With a part seed they draw
@@ -285,6 +291,7 @@ nlohmann::json SimulatedWorld::truth_json() const {
   j["time_s"] = clock_.now_s();
   j["seed"] = config_.seed;
   if (config_.truth.part_seed) j["part_seed"] = *config_.truth.part_seed;
+  if (config_.truth.deviation_scale != 1.0) j["deviation_scale"] = config_.truth.deviation_scale;
   for (std::size_t i = 0; i < part_scales_.size(); ++i) {
     const auto& sm = scene.models[i];
     j["models"][sm.name] = {{"world_from_model", matrix_json(to_matrix(sm.world_from_model))},

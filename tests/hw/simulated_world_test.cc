@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
+#include "core/error.h"
 #include "core/units.h"
 
 namespace loupe::hw {
@@ -73,6 +76,62 @@ TEST(SimulatedWorld, APartSeedChangesThePartsAndNothingElse) {
     EXPECT_TRUE(ta2.model(m.name).world_from_model.isApprox(m.world_from_model, 0.0)) << m.name;
   }
   EXPECT_EQ(SimulatedWorld(a).truth_json().at("part_seed"), 11);
+}
+
+// `loupe trials --deviation-scale 3`: the same bench as made, three times as far from its nominal
+// in every respect the bench file declares a tolerance for, draw for draw.
+TEST(SimulatedWorld, ADeviationScaleMakesTheSameBenchThatManyTimesFartherFromNominal) {
+  const BenchConfig declared = load_bench_config(bench_file("paper002.json"));
+  BenchConfig worse = declared;
+  worse.truth.deviation_scale = 3.0;
+  const SimulatedWorld wa(declared), wb(worse);
+  const Scene a = wa.true_scene(), b = wb.true_scene();
+  for (const auto& nominal : declared.nominal.cameras) {
+    const Eigen::Isometry3d da = a.camera(nominal.name).cam_from_world * nominal.cam_from_world.inverse();
+    const Eigen::Isometry3d db = b.camera(nominal.name).cam_from_world * nominal.cam_from_world.inverse();
+    EXPECT_TRUE(db.translation().isApprox(3.0 * da.translation(), 1e-9)) << nominal.name;
+    EXPECT_NEAR(Eigen::AngleAxisd(db.linear()).angle(), 3.0 * Eigen::AngleAxisd(da.linear()).angle(), 1e-12) << nominal.name;
+    const double fa = a.camera(nominal.name).pinhole().fx / nominal.pinhole().fx - 1;
+    const double fb = b.camera(nominal.name).pinhole().fx / nominal.pinhole().fx - 1;
+    EXPECT_NEAR(fb, 3.0 * fa, 1e-12) << nominal.name;
+  }
+  for (const auto& m : declared.nominal.models) {
+    const Eigen::Vector3d oa = a.model(m.name).world_from_model.translation() - m.world_from_model.translation();
+    const Eigen::Vector3d ob = b.model(m.name).world_from_model.translation() - m.world_from_model.translation();
+    EXPECT_TRUE(ob.isApprox(3.0 * oa, 1e-9)) << m.name;
+  }
+  // The declared tolerances stay what the file says; the truth says how the bench was made.
+  EXPECT_EQ(worse.truth.camera_rotation_deg, declared.truth.camera_rotation_deg);
+  EXPECT_DOUBLE_EQ(worse.truth.as_made().camera_rotation_deg, 3.0 * declared.truth.camera_rotation_deg);
+  EXPECT_EQ(wb.truth_json().at("deviation_scale"), 3.0);
+  EXPECT_FALSE(wa.truth_json().contains("deviation_scale"));
+}
+
+TEST(SimulatedWorld, TheBenchFileTakesADeviationScaleAndRefusesOneOutOfRange) {
+  std::ifstream in(bench_file("paper002.json"));
+  nlohmann::json j = nlohmann::json::parse(in);
+  const auto dir = std::filesystem::temp_directory_path() / "loupe_deviation_scale_test";
+  std::filesystem::create_directories(dir);
+  // The scene is named relative to the bench file: keep it where it is.
+  const std::filesystem::path scene = std::filesystem::absolute(bench_file("paper002.json").parent_path() / j.at("scene").get<std::string>());
+  j["scene"] = scene.string();
+  auto load_with = [&](const nlohmann::json& scale) {
+    j["truth"]["deviation_scale"] = scale;
+    const auto file = dir / "bench.json";
+    std::ofstream(file) << j.dump();
+    return load_bench_config(file);
+  };
+  EXPECT_EQ(load_with(3).truth.deviation_scale, 3.0);
+  for (const nlohmann::json& bad : {nlohmann::json(0), nlohmann::json(-1), nlohmann::json(101), nlohmann::json("x")}) {
+    EXPECT_THROW(
+        try { load_with(bad); } catch (const Error& e) {
+          EXPECT_THAT(e.what(), ::testing::HasSubstr("deviation_scale")) << bad;
+          throw;
+        },
+        Error)
+        << bad;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SimulatedWorld, AStageMoveCarriesItsPartsAndCameraByTheTrueTravel) {

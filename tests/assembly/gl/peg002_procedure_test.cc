@@ -116,6 +116,28 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
   EXPECT_GE(with_truth, 4);
 }
 
+// CCD-3's pose prior is the mounting tolerance the bench file declares, also when the bench was
+// made worse than that (`loupe trials --deviation-scale 3`).
+TEST_F(Peg002OnTheBench, TakesCcd3sPosePriorFromTheBenchFilesDeclaredTolerance) {
+  hw::BenchConfig base = *base_;
+  base.truth.camera_rotation_deg = 0.2;
+  base.truth.camera_position_mm = 0.03;
+  base.truth.deviation_scale = 3.0;
+  Peg002Trial trial(base, kSeed, trial_options(), context_.get(), nullptr);
+  EXPECT_DOUBLE_EQ(trial.options().procedure.camera_rotation_sigma_deg, 0.2);
+  EXPECT_DOUBLE_EQ(trial.options().procedure.camera_position_sigma_mm, 0.03);
+  // The bench itself departs by three times what the same seed makes at the declared tolerance.
+  hw::BenchConfig declared = base;
+  declared.truth.deviation_scale = 1.0;
+  Peg002Trial as_declared(declared, kSeed, trial_options(), context_.get(), nullptr);
+  auto turned = [](Peg002Trial& t) {
+    const Camera nominal = t.config().nominal.camera("CCD-3"), made = t.bench().world().true_camera("CCD-3");
+    return Eigen::AngleAxisd((made.cam_from_world * nominal.cam_from_world.inverse()).linear()).angle();
+  };
+  EXPECT_GT(turned(as_declared), 0.0);
+  EXPECT_NEAR(turned(trial), 3.0 * turned(as_declared), 1e-9);
+}
+
 TEST_F(Peg002OnTheBench, PausesAndStepsAndAStalledAxisStopsItWithTheReason) {
   Peg002TrialOptions options = trial_options();
   {
