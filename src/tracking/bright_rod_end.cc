@@ -11,12 +11,12 @@
 namespace loupe::tracking {
 namespace {
 
-// Bilinear grey value (0 outside the image).
-double grey_at(const cv::Mat& grey, const Eigen::Vector2d& p) {
+// Bilinear value of a CV_32FC1 image (0 outside it).
+double value_at(const cv::Mat& image, const Eigen::Vector2d& p) {
   const int x = static_cast<int>(std::floor(p.x())), y = static_cast<int>(std::floor(p.y()));
-  if (x < 0 || y < 0 || x + 1 >= grey.cols || y + 1 >= grey.rows) return 0.0;
+  if (x < 0 || y < 0 || x + 1 >= image.cols || y + 1 >= image.rows) return 0.0;
   const double fx = p.x() - x, fy = p.y() - y;
-  auto g = [&](int xx, int yy) { return static_cast<double>(grey.at<std::uint8_t>(yy, xx)); };
+  auto g = [&](int xx, int yy) { return static_cast<double>(image.at<float>(yy, xx)); };
   return (1 - fy) * ((1 - fx) * g(x, y) + fx * g(x + 1, y)) + fy * ((1 - fx) * g(x, y + 1) + fx * g(x + 1, y + 1));
 }
 
@@ -27,13 +27,16 @@ RodEnd find_bright_rod_end(const cv::Mat& grey, const Line2d& axis, const RodEnd
   if (!(search.search_px > 0) || !(search.min_step > 0) || !(search.smoothing_px >= 0)) {
     throw Error("rod end: search_px and min_step must be > 0, smoothing_px >= 0");
   }
-  cv::Mat smooth = grey;
-  if (search.smoothing_px > 0) cv::GaussianBlur(grey, smooth, cv::Size(0, 0), search.smoothing_px);
+  // Smoothed in floating point: smoothed back into 8 bits, a soft end's fall flattens into steps
+  // of one grey level, and its peak moved by up to 0.25 px with the end's place in the pixel.
+  cv::Mat smooth;
+  grey.convertTo(smooth, CV_32F);
+  if (search.smoothing_px > 0) cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), search.smoothing_px);
   const Eigen::Vector2d along = axis.direction();
   const Eigen::Vector2d start = axis.project(search.around);
   const double m = search.search_px;
   std::vector<double> g;
-  for (double t = -m; t <= m; t += 0.5) g.push_back(grey_at(smooth, start + t * along));
+  for (double t = -m; t <= m; t += 0.5) g.push_back(value_at(smooth, start + t * along));
   // The fall over 2 px (samples every 0.5 px), sub-pixel by a parabola through its peak.
   auto fall = [&](std::size_t i) { return i >= 2 && i + 2 < g.size() ? g[i - 2] - g[i + 2] : 0.0; };
   RodEnd out;
