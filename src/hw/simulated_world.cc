@@ -10,8 +10,8 @@ namespace loupe::hw {
 namespace {
 
 // A random rotation of about `sigma_rad` (each axis-angle component N(0, sigma)).
-// Unit draws scaled (the same values as a distribution of that sigma would give), so that a sigma
-// of 0 (a bench as made with deviation_scale 0) is a valid draw.
+// Unit draws scaled (the same values as a distribution of that sigma would give), so that a
+// declared sigma of 0 is a valid draw.
 Eigen::Matrix3d small_rotation(std::mt19937_64& rng, double sigma_rad) {
   std::normal_distribution<double> n(0.0, 1.0);
   // z first: the order g++ evaluated the arguments of the Vector3d(n(rng), n(rng), n(rng)) this

@@ -27,19 +27,33 @@ RodEnd find_bright_rod_end(const cv::Mat& grey, const Line2d& axis, const RodEnd
   if (!(search.search_px > 0) || !(search.min_step > 0) || !(search.smoothing_px >= 0)) {
     throw Error("rod end: search_px and min_step must be > 0, smoothing_px >= 0");
   }
-  // Smoothed in floating point: smoothed back into 8 bits, a soft end's fall flattens into steps
-  // of one grey level, and its peak moved by up to 0.25 px with the end's place in the pixel.
-  cv::Mat smooth;
-  grey.convertTo(smooth, CV_32F);
-  if (search.smoothing_px > 0) cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), search.smoothing_px);
   const Eigen::Vector2d along = axis.direction();
   const Eigen::Vector2d start = axis.project(search.around);
   const double m = search.search_px;
+  // Only the stretch searched is smoothed (with a margin wider than the kernel, so that it reads
+  // as the whole frame smoothed would), and in floating point: smoothed back into 8 bits, a soft
+  // end's fall flattens into steps of one grey level, and its peak moved by up to 0.25 px with
+  // the end's place in the pixel.
+  const Eigen::Vector2d a = start - m * along, b = start + m * along;
+  const int margin = static_cast<int>(std::ceil(4 * search.smoothing_px)) + 3;
+  const cv::Rect wanted(cv::Point(static_cast<int>(std::floor(std::min(a.x(), b.x()))) - margin,
+                                  static_cast<int>(std::floor(std::min(a.y(), b.y()))) - margin),
+                        cv::Point(static_cast<int>(std::ceil(std::max(a.x(), b.x()))) + margin + 1,
+                                  static_cast<int>(std::ceil(std::max(a.y(), b.y()))) + margin + 1));
+  const cv::Rect roi = wanted & cv::Rect(0, 0, grey.cols, grey.rows);
+  RodEnd out;
+  if (roi.width < 2 || roi.height < 2) {
+    out.failure = "the search along the axis lies outside the image";
+    return out;
+  }
+  cv::Mat smooth;
+  grey(roi).convertTo(smooth, CV_32F);
+  if (search.smoothing_px > 0) cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), search.smoothing_px);
+  const Eigen::Vector2d origin(roi.x, roi.y);
   std::vector<double> g;
-  for (double t = -m; t <= m; t += 0.5) g.push_back(value_at(smooth, start + t * along));
+  for (double t = -m; t <= m; t += 0.5) g.push_back(value_at(smooth, start + t * along - origin));
   // The fall over 2 px (samples every 0.5 px), sub-pixel by a parabola through its peak.
   auto fall = [&](std::size_t i) { return i >= 2 && i + 2 < g.size() ? g[i - 2] - g[i + 2] : 0.0; };
-  RodEnd out;
   double best_t = 0;
   for (std::size_t i = 2; i + 2 < g.size(); ++i) {
     const double d = fall(i);

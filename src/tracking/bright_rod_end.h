@@ -1,7 +1,7 @@
 #pragma once
 // Where a bright rod (a micropeg) ends along its image axis: the steepest fall of brightness
-// (bright rod behind, darker background ahead) along the axis, sub-pixel. The peg's tip in the
-// eye-in-hand view and in the side view of paper 002's bench.
+// (bright rod behind, darker background ahead) along the axis, sub-pixel: the peg's tip in paper
+// 002's eye-in-hand view.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 #include <string>
