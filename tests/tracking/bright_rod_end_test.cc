@@ -75,6 +75,16 @@ TEST(BrightRodEnd, NoFallAlongTheAxisIsAFailureThatSaysSo) {
   EXPECT_NE(end.failure.find("no fall of brightness"), std::string::npos) << end.failure;
 }
 
+TEST(BrightRodEnd, ASearchOutsideTheImageIsAFailureThatSaysSo) {
+  const Peg p = make_peg(1.0, 0.0);
+  RodEndSearch s;
+  s.around = {-500, 119};  // on the axis's line, far left of the frame
+  s.search_px = 30;
+  const RodEnd end = find_bright_rod_end(p.image, p.axis, s);
+  EXPECT_FALSE(end.ok());
+  EXPECT_NE(end.failure.find("outside the image"), std::string::npos) << end.failure;
+}
+
 TEST(BrightRodEnd, RefusesImagesThatAreNotGreyAndEmptySearches) {
   const Peg p = make_peg(1.0, 0.0);
   cv::Mat colour;
