@@ -2,10 +2,17 @@
 // one update (project the rod's contour samples, test their occlusion with the ray caster,
 // search the 1D profiles, solve eq 18, apply), at the first iteration (16 px search) and in
 // steady-state tracking (4 px); the same with the depth-map occlusion fallback (its depth render,
-// once per frame outside the update, timed separately); a whole frame's registration.
+// once per frame outside the update, timed separately); a whole frame's registration, in CCD-3
+// alone and in CCD-3, CCD-2 and CCD-1 together (one pose, every camera's features stacked). Each
+// whole registration reports its error against the bench's truth beside its time: the hole
+// centre's image in CCD-3 (true camera, true pose) and, with three cameras, the hole centre's 3D
+// error along CCD-3's view ray and across it.
 #include <benchmark/benchmark.h>
 
+#include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "hw/simulated_bench.h"
 #include "render/egl_context.h"
@@ -30,6 +37,11 @@ struct Fixture {
   std::unique_ptr<RayCaster> caster;
   std::unique_ptr<RayCasterVisibility> cast_visibility;
   Eigen::Isometry3d start, converged;
+  Eigen::Vector3d hole_in_model, true_hole;  // the hole centre datum; where it truly is (world)
+  // CCD-2 and CCD-1 (the eye-to-hand cameras) beside CCD-3 for the joint registration.
+  std::vector<Camera> side_cameras;
+  std::vector<std::unique_ptr<ContourModality>> side_contours;
+  std::vector<std::unique_ptr<RayCasterVisibility>> side_visibility;
 
   Fixture() {
     context = EglContext::create();
@@ -47,8 +59,26 @@ struct Fixture {
     caster = std::make_unique<RayCaster>(nominal);
     cast_visibility = std::make_unique<RayCasterVisibility>(*caster, camera);
     contour->set_visibility(cast_visibility->test());
-    converged = register_pose({contour.get()}, start).world_from_model;
+    // The occluders' pose for every timed registration, the same whichever stop rule is timed
+    // (the servo run to its iteration limit).
+    RegistrationOptions thorough;
+    thorough.min_image_step_px = 0.0;
+    converged = register_pose({contour.get()}, start, thorough).world_from_model;
     caster->set_world_from_model(caster->model_index("rod"), converged);
+    hole_in_model = nominal.model("rod").model->datum("hole_centre").point;
+    true_hole = bench->world().true_scene().model("rod").world_from_model * hole_in_model;
+    for (const char* name : {"CCD-2", "CCD-1"}) {
+      side_cameras.push_back(bench->world().true_camera(name));
+      side_contours.push_back(std::make_unique<ContourModality>(model, side_cameras.back(), ContourModalityOptions{},
+                                                                std::string("rod contour in ") + name));
+      side_contours.back()->set_image(bench->camera(name).grab().image);
+      side_visibility.push_back(std::make_unique<RayCasterVisibility>(*caster, side_cameras.back()));
+      side_contours.back()->set_visibility(side_visibility.back()->test());
+    }
+  }
+  // How far the registered hole centre's image in CCD-3 lies from the true one (px).
+  double hole_image_error_px(const Eigen::Isometry3d& registered) const {
+    return (camera.project(registered * hole_in_model) - camera.project(true_hole)).norm();
   }
   cv::Mat depth(const Eigen::Isometry3d& rod) {
     Scene s = nominal;
@@ -89,19 +119,56 @@ BENCHMARK(BM_RegistrationUpdate)
     ->Args({10, 1})
     ->Unit(benchmark::kMicrosecond);
 
+// The servo's options: range(0) 1 as by default, 0 without the stop on the image step (the
+// servo before it, which ran to the iteration limit here).
+RegistrationOptions servo_options(const benchmark::State& state) {
+  RegistrationOptions o;
+  if (state.range(0) == 0) o.min_image_step_px = 0.0;
+  return o;
+}
+
 // A whole frame: the servo from the nominal pose until it stops.
 void BM_RegisterFrame(benchmark::State& state) {
   Fixture& f = fixture();
   f.contour->set_visibility(f.cast_visibility->test());
+  const RegistrationOptions o = servo_options(state);
   RegistrationResult r;
   for (auto _ : state) {
-    r = register_pose({f.contour.get()}, f.start);
+    r = register_pose({f.contour.get()}, f.start, o);
     benchmark::DoNotOptimize(r);
   }
   state.counters["iterations"] = r.iterations;
   state.counters["e_av_px"] = r.e_av_px;
+  state.counters["features"] = r.inlier_count;
+  state.counters["hole_error_px"] = f.hole_image_error_px(r.world_from_model);
 }
-BENCHMARK(BM_RegisterFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RegisterFrame)->ArgName("image_step_stop")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The three cameras' frames registered together from the nominal pose, until the servo stops.
+void BM_RegisterFrameInThreeCameras(benchmark::State& state) {
+  Fixture& f = fixture();
+  f.contour->set_visibility(f.cast_visibility->test());
+  const std::vector<RegistrationModality*> modalities{f.contour.get(), f.side_contours[0].get(),
+                                                      f.side_contours[1].get()};
+  const RegistrationOptions o = servo_options(state);
+  RegistrationResult r;
+  for (auto _ : state) {
+    r = register_pose(modalities, f.start, o);
+    benchmark::DoNotOptimize(r);
+  }
+  std::map<std::string, int> per_camera;
+  for (const FeatureResidual& x : r.residuals) per_camera[x.modality] += x.weight > 0;
+  const Eigen::Vector3d err = r.world_from_model * f.hole_in_model - f.true_hole;
+  const Eigen::Vector3d ray = (f.true_hole - f.camera.cam_from_world.inverse().translation()).normalized();
+  state.counters["iterations"] = r.iterations;
+  state.counters["e_av_px"] = r.e_av_px;
+  state.counters["ccd3_features"] = per_camera["contour"];
+  state.counters["ccd2_features"] = per_camera["rod contour in CCD-2"];
+  state.counters["ccd1_features"] = per_camera["rod contour in CCD-1"];
+  state.counters["along_ccd3_um"] = 1000 * err.dot(ray);
+  state.counters["across_ccd3_um"] = 1000 * (err - err.dot(ray) * ray).norm();
+}
+BENCHMARK(BM_RegisterFrameInThreeCameras)->ArgName("image_step_stop")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // The occlusion fallback's depth render (once per frame, outside the update).
 void BM_DepthRenderForVisibility(benchmark::State& state) {

@@ -109,6 +109,7 @@ Evaluation evaluate(const std::vector<RegistrationModality*>& modalities, const 
 
 struct Solve {
   Vector6d step = Vector6d::Zero();
+  double image_step_px = 0.0;  // rms over the solved rows of L V: how far the step moves the features
   Eigen::Matrix<double, 6, 6> pinv_h = Eigen::Matrix<double, 6, 6>::Zero();
   double weighted_sq = 0.0;
   int rows = 0;
@@ -144,6 +145,14 @@ Solve solve(const Evaluation& ev, const RegistrationOptions& o) {
     }
   }
   const Eigen::VectorXd step = -o.gain * pinv * g;
+  double moved_sq = 0.0;
+  for (const FeatureRow& r : ev.rows) {
+    if (r.weight <= 0) continue;
+    double d = 0.0;
+    for (int c = 0; c < k; ++c) d += r.jacobian(cols[static_cast<std::size_t>(c)]) * step(c);
+    moved_sq += d * d;
+  }
+  s.image_step_px = s.rows > 0 ? std::sqrt(moved_sq / s.rows) : 0.0;
   for (int a = 0; a < k; ++a) {
     s.step(cols[static_cast<std::size_t>(a)]) = step(a);
     for (int b = 0; b < k; ++b)
@@ -160,6 +169,7 @@ void RegistrationOptions::check() const {
   if (!(e_av_bound_px >= 0)) bad("e_av_bound_px must be >= 0");
   if (max_iterations < 1) bad("max_iterations must be >= 1");
   if (!(min_step_mm >= 0) || !(min_step_rad >= 0)) bad("min_step_mm and min_step_rad must be >= 0");
+  if (!(min_image_step_px >= 0)) bad("min_image_step_px must be >= 0");
   if (std::none_of(dof.begin(), dof.end(), [](bool b) { return b; })) bad("dof selects no degree of freedom");
   if (!rotation_centre_in_model.allFinite()) bad("rotation_centre_in_model must be finite");
   if (!(robust_min_scale_px > 0)) bad("robust_min_scale_px must be > 0");
@@ -178,7 +188,7 @@ RegistrationResult register_pose(const std::vector<RegistrationModality*>& modal
     if (m == nullptr) throw Error("register_pose: null modality");
   RegistrationResult result;
   Eigen::Isometry3d pose = start;
-  bool last_step_small = false;
+  bool last_step_small = false, previous_image_step_small = false;
   Evaluation ev;
   Solve sol;
   for (int it = 0;; ++it) {
@@ -210,7 +220,10 @@ RegistrationResult register_pose(const std::vector<RegistrationModality*>& modal
     }
     pose = apply_twist(pose, sol.step, at.centre_in_world);
     result.iterations = it + 1;
-    last_step_small = sol.step.head<3>().norm() < o.min_step_mm && sol.step.tail<3>().norm() < o.min_step_rad;
+    const bool image_step_small = sol.image_step_px < o.min_image_step_px;
+    last_step_small = (sol.step.head<3>().norm() < o.min_step_mm && sol.step.tail<3>().norm() < o.min_step_rad) ||
+                      (image_step_small && previous_image_step_small);
+    previous_image_step_small = image_step_small;
     const double moved = (pose.translation() - start.translation()).norm();
     const double turned = Eigen::AngleAxisd(pose.linear() * start.linear().transpose()).angle();
     if (moved > o.max_translation_mm || turned > o.max_rotation_rad) {

@@ -54,6 +54,11 @@ struct RegistrationOptions {
   // image noise keeps real features' e_av above any useful bound, so this is the usual stop.
   double min_step_mm = 1e-4;
   double min_step_rad = 2e-5;
+  // ... or when two steps in a row move the inlier features by less than this (rms over their
+  // rows of L V, px). A turn about a direction the features hardly see (a cylinder's roll, kept
+  // just above rank_tolerance) can stay above min_step_rad while the image no longer changes:
+  // CCD-3's rod ran all 30 iterations, moving by 0.02 px per step from the 6th on. 0: off.
+  double min_image_step_px = 0.05;
   // Degrees of freedom solved for, in the world frame: (tx, ty, tz, rx, ry, rz). The paper's
   // case (eq 15) is the rod moving along Z_w only: {false, false, true, false, false, false}.
   std::array<bool, 6> dof{true, true, true, true, true, true};

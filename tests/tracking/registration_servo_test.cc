@@ -222,6 +222,68 @@ TEST(RegistrationServo, TrackerFollowsAMovingRodOverFrames) {
   EXPECT_EQ(tracker.lost_frames(), 0);
 }
 
+// Points whose observations move by up to `jitter_px` from one iteration to the next, as the
+// edges a contour search finds do when the pose moves by a fraction of a pixel.
+class JitteringPoints : public RegistrationModality {
+ public:
+  JitteringPoints(const Camera& cam, std::vector<Eigen::Vector3d> pts, const Eigen::Isometry3d& truth, double jitter_px)
+      : truth_(project(cam, truth, pts)), points_(cam, std::move(pts), truth_), jitter_px_(jitter_px) {}
+  std::string name() const override { return "jittering points"; }
+  void linearize(const LinearizationPoint& at, std::vector<FeatureRow>& rows) override {
+    std::mt19937 rng(static_cast<unsigned>(at.iteration) + 1);
+    std::uniform_real_distribution<double> u(-jitter_px_, jitter_px_);
+    std::vector<Eigen::Vector2d> observed = truth_;
+    for (auto& p : observed) p += Eigen::Vector2d(u(rng), u(rng));
+    points_.set_observed(observed);
+    points_.linearize(at, rows);
+  }
+
+ private:
+  std::vector<Eigen::Vector2d> truth_;
+  PointModality points_;
+  double jitter_px_;
+};
+
+TEST(RegistrationServo, StopsWhenItsStepsNoLongerMoveTheImage) {
+  // A rod seen along its length with two points 0.2 mm off its axis: its roll is seen, barely, so
+  // 0.02 px of jitter turns it by tenths of a milliradian per step, far above min_step_rad, while
+  // the image moves by hundredths of a pixel. The servo stops on the image step instead of
+  // running to the iteration limit, as good as after it.
+  const Camera cam = ccd3();
+  const std::vector<Eigen::Vector3d> pts{{-3, 0, 0}, {-1.5, 0, 0}, {0, 0, 0}, {1.5, 0, 0}, {3, 0, 0},
+                                         {-3, 0, 0.2}, {3, 0.2, 0}};
+  const Eigen::Isometry3d truth = perturbed(nominal_rod(), {0.02, -0.01, 0.015}, {0.1 * kDeg, -0.2 * kDeg, 0.1 * kDeg});
+  JitteringPoints points(cam, pts, truth, 0.02);
+  RegistrationOptions o;
+  o.e_av_bound_px = 1e-3;  // below the jitter, as image noise is below real features' e_av
+  RegistrationOptions to_the_limit = o;
+  to_the_limit.min_image_step_px = 0.0;
+  const RegistrationResult limit = register_pose({&points}, nominal_rod(), to_the_limit);
+  ASSERT_EQ(limit.rank, 6);
+  EXPECT_EQ(limit.stop_reason, "iteration limit");
+  const RegistrationResult r = register_pose({&points}, nominal_rod(), o);
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.stop_reason, "step below tolerance");
+  EXPECT_LE(r.iterations, 8);
+  const auto image_error = [&](const RegistrationResult& x) {
+    double worst = 0.0;
+    for (const Eigen::Vector3d& p : pts)
+      worst = std::max(worst, (cam.project(x.world_from_model * p) - cam.project(truth * p)).norm());
+    return worst;
+  };
+  EXPECT_LE(image_error(r), 0.05);
+  EXPECT_LE(image_error(r), image_error(limit) + 0.02);
+  // A negative bound is refused, naming it.
+  RegistrationOptions bad;
+  bad.min_image_step_px = -1;
+  try {
+    register_pose({&points}, nominal_rod(), bad);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("min_image_step_px"), std::string::npos) << e.what();
+  }
+}
+
 TEST(RegistrationServo, LostRegistrationIsFlaggedWithItsReason) {
   const Camera cam = ccd3();
   // Too few features.

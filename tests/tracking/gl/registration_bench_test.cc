@@ -85,7 +85,9 @@ Outcome register_at_zoom(double zoom, const std::string& tag) {
   const Eigen::Isometry3d start = apply_twist(rod.world_from_model, offset, rod.world_from_model.translation());
   RegistrationOptions o;
   // The rod's roll about its own axis is unseen (the hole is on the axis): drop that direction.
-  o.rank_tolerance = 1e-4;
+  // At the default 1e-4 it was kept in some frames (rank 6 of 6) and wandered by up to 0.2 rad
+  // (a lost frame, "pose ran away"); at 1e-3 it is dropped in every frame.
+  o.rank_tolerance = 1e-3;
   RegistrationTracker tracker(start, o);
   double e_sum = 0;
   int e_n = 0;
@@ -141,8 +143,8 @@ TEST(RegistrationOnTheSimulatedBench, RodAt3And5UmPerPixel) {
   for (const auto& [zoom, tag] : {std::pair{4.0 / 3.0, std::string("3um_px")}, std::pair{0.8, std::string("5um_px")}}) {
     const Outcome o = register_at_zoom(zoom, tag);
     // Issue 5's targets are e_av <= 0.3 px and a hole-centre error <= 2 um; NOT met yet (measured
-    // 2026-12-14: e_av 0.68-0.75 px, lateral 8-10 um, along the view ray 45-140 um, the roll of
-    // the rod unobservable and wandering). These bounds guard what is achieved, not the targets.
+    // 2026-12-25: e_av 0.69-0.73 px, lateral 8-10 um, along the view ray 35 um). These bounds
+    // guard what is achieved, not the targets.
     EXPECT_LE(o.e_av_px, 1.0) << tag;
     EXPECT_LE(o.hole_lateral_um, 15.0) << tag;
     EXPECT_LE(o.lost_frames, 1) << tag;
