@@ -888,8 +888,10 @@ void Workstation::step_procedure() {
   procedure_->step();
   if (abort_requested_ && !is_finished(procedure_->state())) procedure_->abort("aborted by the operator");
   publish_axes();
-  publish_procedure();
+  // A finished procedure is published by finish_procedure, once what it leaves is in place: the
+  // window saw a Jacobian run finished with its summary still empty (1 test run in ~10).
   if (is_finished(procedure_->state())) finish_procedure();
+  else publish_procedure();
 }
 
 void Workstation::finish_procedure() {
@@ -938,14 +940,14 @@ void Workstation::finish_procedure() {
     state_.jacobians_summary = lines;
     state_.jacobians_saved.clear();
   }
-  publish_procedure();
-  procedure_active_ = false;
   if (session_) {
     const std::filesystem::path dir = session_->folder();
     session_->close();
     session_.reset();
     write_report(dir, *procedure_);
   }
+  publish_procedure();
+  procedure_active_ = false;
   procedure_.reset();
   // Another procedure may run next: the gate forgets this one's cancellation.
   gate_.rearm();
