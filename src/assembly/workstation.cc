@@ -889,7 +889,7 @@ void Workstation::step_procedure() {
   if (abort_requested_ && !is_finished(procedure_->state())) procedure_->abort("aborted by the operator");
   publish_axes();
   // A finished procedure is published by finish_procedure, once what it leaves is in place: the
-  // window saw a Jacobian run finished with its summary still empty (1 test run in ~10).
+  // window saw a Jacobian run finished with its summary still empty (GuiOnPaper000Bench failed so once).
   if (is_finished(procedure_->state())) finish_procedure();
   else publish_procedure();
 }
