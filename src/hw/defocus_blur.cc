@@ -14,6 +14,25 @@
 namespace loupe::hw {
 namespace {
 
+// A work image whose memory only grows. cv::Mat::create frees and allocates anew whenever the
+// size changes, and every layer has a size of its own; glibc gives a freed block of megabytes
+// back to the system, so each fresh one cost a page fault per 4 kB when first written: a third
+// of paper 000's C1 blur went to the kernel so.
+class GrowingImage {
+ public:
+  // An image of that size and type over this one's memory (what it held before is not kept).
+  cv::Mat& reset(cv::Size size, int type) {
+    const std::size_t floats = (static_cast<std::size_t>(size.area()) * CV_ELEM_SIZE(type) + 3) / 4;
+    if (store_.size() < floats) store_.resize(floats);
+    mat_ = cv::Mat(size, type, store_.data());
+    return mat_;
+  }
+
+ private:
+  std::vector<float> store_;
+  cv::Mat mat_;
+};
+
 // The power of two by which an image is reduced before a Gaussian of sigma (px) runs on it.
 int reduction(double sigma) {
   int f = 1;
@@ -27,7 +46,8 @@ cv::Size reduced_size(const cv::Mat& src, int f) { return cv::Size((src.cols + f
 // The rest of a Gaussian of sigma (px) run reduced by f: the image reduced (area) is blurred with
 // the reduced kernel and brought back to dst's size (linear).
 void blur_reduced_and_expand(const cv::Mat& small, double sigma, int f, cv::Mat& dst) {
-  thread_local cv::Mat blurred;
+  thread_local GrowingImage blurred_store;
+  cv::Mat& blurred = blurred_store.reset(small.size(), small.type());
   const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
   const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
   cv::GaussianBlur(small, blurred, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
@@ -49,8 +69,9 @@ void smooth(const cv::Mat& src, cv::Mat& dst, double sigma) {
     cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
     return;
   }
-  thread_local cv::Mat small;
-  cv::resize(src, small, reduced_size(src, f), 0, 0, cv::INTER_AREA);
+  thread_local GrowingImage small_store;
+  cv::Mat& small = small_store.reset(reduced_size(src, f), src.type());
+  cv::resize(src, small, small.size(), 0, 0, cv::INTER_AREA);
   blur_reduced_and_expand(small, sigma, f, dst);
 }
 
@@ -64,16 +85,13 @@ void smooth_pair(const cv::Mat& a, const cv::Mat& b, cv::Mat& a_out, cv::Mat& b_
     smooth(b, b_out, sigma);
     return;
   }
-  // The pair image's memory only grows: cv::Mat::create frees and allocates anew whenever the size
-  // changes, every layer of every camera has a size of its own, and a fresh block of 40 MB costs a
-  // page fault per 4 kB.
-  thread_local std::vector<cv::Vec2f> pair_store;
-  thread_local cv::Mat small_pair, small[2];
-  pair_store.resize(std::max(pair_store.size(), a.total()));
-  cv::Mat pair(a.rows, a.cols, CV_32FC2, pair_store.data());
+  thread_local GrowingImage pair_store, small_pair_store, small_store[2];
+  cv::Mat& pair = pair_store.reset(a.size(), CV_32FC2);
   const cv::Mat both[2] = {a, b};
   cv::merge(both, 2, pair);
-  cv::resize(pair, small_pair, reduced_size(a, f), 0, 0, cv::INTER_AREA);
+  cv::Mat& small_pair = small_pair_store.reset(reduced_size(a, f), CV_32FC2);
+  cv::resize(pair, small_pair, small_pair.size(), 0, 0, cv::INTER_AREA);
+  cv::Mat small[2] = {small_store[0].reset(small_pair.size(), CV_32FC1), small_store[1].reset(small_pair.size(), CV_32FC1)};
   cv::split(small_pair, small);
   blur_reduced_and_expand(small[0], sigma, f, a_out);
   blur_reduced_and_expand(small[1], sigma, f, b_out);
@@ -303,8 +321,18 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   const int cw = (roi.x + roi.width + f - 1) / f - gx0, ch = (roi.y + roi.height + f - 1) / f - gy0;
   const int px0 = gx0 * f, py0 = gy0 * f;
   const int px1 = std::min((gx0 + cw) * f, cols), py1 = std::min((gy0 + ch) * f, rows);
-  thread_local cv::Mat M, N, NS, ML, D, DL, A, P, C, Q, BA, BP, BC, BQ;
-  for (cv::Mat* x : {&M, &N, &NS, &ML}) x->create(ch, cw, CV_32FC1), x->setTo(0);
+  // Cell images: of the layer's members, nearer coverage beyond a jump and of the same surface,
+  // members' radiance; their fill; the layer continued; and the blurs of those.
+  thread_local GrowingImage store[14];
+  const cv::Size cells_size(cw, ch);
+  cv::Mat M = store[0].reset(cells_size, CV_32FC1), N = store[1].reset(cells_size, CV_32FC1),
+          NS = store[2].reset(cells_size, CV_32FC1), ML = store[3].reset(cells_size, CV_32FC1);
+  cv::Mat D = store[4].reset(cells_size, CV_32FC1), DL = store[5].reset(cells_size, CV_32FC1);
+  cv::Mat A = store[6].reset(cells_size, CV_32FC1), P = store[7].reset(cells_size, CV_32FC1),
+          C = store[8].reset(cells_size, CV_32FC1), Q = store[9].reset(cells_size, CV_32FC1);
+  cv::Mat BA = store[10].reset(cells_size, CV_32FC1), BP = store[11].reset(cells_size, CV_32FC1),
+          BC = store[12].reset(cells_size, CV_32FC1), BQ = store[13].reset(cells_size, CV_32FC1);
+  for (cv::Mat* x : {&M, &N, &NS, &ML}) x->setTo(0);
   for (int y = py0; y < py1; ++y) {
     const Span& s = spans[y];
     if (s.x1 < s.x0) continue;
@@ -339,10 +367,8 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   const double fc = static_cast<double>(f);
   cv::Mat a = M, p = ML;
   if (any_nearer) {
-    D.create(ch, cw, CV_32FC1), DL.create(ch, cw, CV_32FC1);
     const double s_fill = std::sqrt(std::max(sigma_fill * sigma_fill / (fc * fc) - 0.25, 0.01));
     smooth_pair(M, ML, D, DL, s_fill);
-    for (cv::Mat* x : {&A, &P, &C, &Q}) x->create(ch, cw, CV_32FC1);
     for (int cy = 0; cy < ch; ++cy) {
       const float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
       const float *pd = D.ptr<float>(cy), *pdl = DL.ptr<float>(cy);
