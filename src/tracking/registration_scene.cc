@@ -63,7 +63,7 @@ RegistrationResult register_in_views(const Scene& scene, const std::vector<Regis
   for (int round = 0; round < o.max_rounds; ++round) {
     if (caster) {
       caster->set_world_from_model(caster_index, pose);
-      result = register_pose(modalities, pose, o.servo);
+      result = register_pose(modalities, pose, o.servo, iterations);
     } else if (o.occlusion == Occlusion::kDepthRender) {
       working.model(model_name).world_from_model = pose;
       RenderRequest req;
@@ -75,7 +75,7 @@ RegistrationResult register_in_views(const Scene& scene, const std::vector<Regis
             c->camera(), renderer->render(working, c->camera(), req).depth_mm, o.visibility));
         c->set_visibility(depth_visibility.back()->test());
       }
-      result = register_pose(modalities, pose, o.servo);
+      result = register_pose(modalities, pose, o.servo, iterations);
       for (const auto& c : contours) c->set_visibility({});
     } else {
       result = register_pose(modalities, pose, o.servo);

@@ -3,7 +3,8 @@
 // through the contour modality: what `loupe register` does, and what a procedure does per frame.
 // The model's pose in the scene is the start. Occlusion of the contour samples by the scene (the model itself included) comes
 // from the ray caster at the current estimate (default), or from a depth render of the scene
-// (one per round, never inside the servo loop); rounds repeat until the pose settles.
+// (one per round, never inside the servo loop); rounds repeat until the pose settles, each
+// continuing the last (the contour searches stay as narrow as they had become).
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>

@@ -181,8 +181,9 @@ void RegistrationOptions::check() const {
 }
 
 RegistrationResult register_pose(const std::vector<RegistrationModality*>& modalities,
-                                 const Eigen::Isometry3d& start, const RegistrationOptions& o) {
+                                 const Eigen::Isometry3d& start, const RegistrationOptions& o, int first_iteration) {
   o.check();
+  if (first_iteration < 0) throw Error("register_pose: first_iteration must be >= 0");
   if (modalities.empty()) throw Error("register_pose: no modality given");
   for (const auto* m : modalities)
     if (m == nullptr) throw Error("register_pose: null modality");
@@ -192,7 +193,7 @@ RegistrationResult register_pose(const std::vector<RegistrationModality*>& modal
   Evaluation ev;
   Solve sol;
   for (int it = 0;; ++it) {
-    LinearizationPoint at{pose, pose * o.rotation_centre_in_model, it};
+    LinearizationPoint at{pose, pose * o.rotation_centre_in_model, first_iteration + it};
     ev = evaluate(modalities, at, o);
     sol = solve(ev, o);
     result.e_av_history.push_back(ev.e_av);
@@ -233,7 +234,7 @@ RegistrationResult register_pose(const std::vector<RegistrationModality*>& modal
       result.lost = true;
       result.lost_reason = m.str();
       result.stop_reason = "lost";
-      ev = evaluate(modalities, LinearizationPoint{pose, pose * o.rotation_centre_in_model, it + 1}, o);
+      ev = evaluate(modalities, LinearizationPoint{pose, pose * o.rotation_centre_in_model, first_iteration + it + 1}, o);
       sol = solve(ev, o);
       break;
     }

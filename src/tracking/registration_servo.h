@@ -107,9 +107,12 @@ struct RegistrationResult {
 
 // Registers from `world_from_model_start`: the servo loop described above. Never throws for a
 // lost registration (the result says why); throws loupe::Error for invalid options or no modality.
+// first_iteration: the iteration the modalities are told at the first step (LinearizationPoint),
+// > 0 when this run continues an earlier one from its pose (their searches stay as narrow as
+// they had become); max_iterations counts this run's steps either way.
 RegistrationResult register_pose(const std::vector<RegistrationModality*>& modalities,
                                  const Eigen::Isometry3d& world_from_model_start,
-                                 const RegistrationOptions& options = {});
+                                 const RegistrationOptions& options = {}, int first_iteration = 0);
 
 // One servo update on its own (linearise every modality, robust weights, V of eq 18, applied):
 // the unit of work register_pose() repeats, and what bench/registration_bench.cc times.

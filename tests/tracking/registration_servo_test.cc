@@ -284,6 +284,39 @@ TEST(RegistrationServo, StopsWhenItsStepsNoLongerMoveTheImage) {
   }
 }
 
+// Records the iteration each linearisation is told, around real point features.
+class IterationRecorder : public RegistrationModality {
+ public:
+  explicit IterationRecorder(PointModality& points) : points_(points) {}
+  std::string name() const override { return "recorder"; }
+  void linearize(const LinearizationPoint& at, std::vector<FeatureRow>& rows) override {
+    told.push_back(at.iteration);
+    points_.linearize(at, rows);
+  }
+  std::vector<int> told;
+
+ private:
+  PointModality& points_;
+};
+
+TEST(RegistrationServo, ARunThatContinuesAnotherTellsTheModalitiesWhereItGoesOn) {
+  // A second round (after the occluders moved) goes on from the first's iteration count, so a
+  // contour search that narrows with the iteration stays narrow; max_iterations counts its own.
+  const Camera cam = ccd3();
+  const Eigen::Isometry3d truth = perturbed(nominal_rod(), {0.01, 0.0, 0.005}, {0, 0.05 * kDeg, 0});
+  PointModality points(cam, rod_points(), project(cam, truth, rod_points()));
+  IterationRecorder recorder(points);
+  RegistrationOptions o;
+  o.max_iterations = 3;
+  o.e_av_bound_px = 0.0;
+  o.min_step_mm = o.min_step_rad = o.min_image_step_px = 0.0;
+  const RegistrationResult r = register_pose({&recorder}, nominal_rod(), o, 7);
+  EXPECT_EQ(r.stop_reason, "iteration limit");
+  EXPECT_EQ(r.iterations, 3);
+  EXPECT_EQ(recorder.told, (std::vector<int>{7, 8, 9, 10}));
+  EXPECT_THROW(register_pose({&recorder}, nominal_rod(), o, -1), Error);
+}
+
 TEST(RegistrationServo, LostRegistrationIsFlaggedWithItsReason) {
   const Camera cam = ccd3();
   // Too few features.
