@@ -111,8 +111,14 @@ void stage(benchmark::State& state, std::string bench, std::string camera, std::
     if (which == "blur_same_surface") blur.same_surface_levels = 3;  // silhouettes where a thin lens puts them
     const float background = static_cast<float>(
         o.illumination == Illumination::kBackLight ? o.back_light_level : o.background_level);
-    benchmark::DoNotOptimize(defocus_blur(light, coc, r.mask, background, blur, r.coverage).data);
-    for (auto _ : state) benchmark::DoNotOptimize(defocus_blur(light, coc, r.mask, background, blur, r.coverage).data);
+    // Into one image kept between frames, as ImageFormer::form does: a fresh 20 MB image per
+    // call cost 40 ms of page faults here (C1), which the formation never pays.
+    cv::Mat blurred;
+    defocus_blur(light, coc, r.mask, background, blur, r.coverage, blurred);
+    for (auto _ : state) {
+      defocus_blur(light, coc, r.mask, background, blur, r.coverage, blurred);
+      benchmark::DoNotOptimize(blurred.data);
+    }
   } else if (which == "sensor") {
     cv::Mat electrons(r.depth_mm.size(), CV_32FC1, cv::Scalar(0.5 * o.exposure * o.sensor.full_well_e));
     std::uint64_t frame = 0;
