@@ -307,6 +307,75 @@ inline Continued continue_behind(float m, float ml, float jump, float same, floa
   return {m + ext, ml + ext * fill, c, c * fill};
 }
 
+// share_in_layer over n pixels of a row, and each member's radiance m * l; any_nearer and any_same
+// become true where nearer coverage (of either kind) and of the same surface is met. Four or eight
+// at a time, with the same arithmetic as one at a time (each value is one of the same products,
+// chosen, not summed).
+void share_row(const std::int16_t* b, const float* w, const float* coverage, const float* l, int n, int k,
+               int same_levels, float* pm, float* pn, float* pns, float* pl, bool& any_nearer, bool& any_same) {
+  int x = 0;
+#if CV_SIMD
+  const cv::v_int32 vk = cv::vx_setall_s32(k), v_before = cv::vx_setall_s32(k - 1), v_none = cv::vx_setall_s32(-1);
+  const cv::v_int32 v_last_same = cv::vx_setall_s32(k + same_levels);  // b - k <= same_levels
+  const cv::v_float32 one = cv::vx_setall_f32(1.0f), zero = cv::vx_setzero_f32();
+  const bool rest_is_same = same_levels >= 0;
+  cv::v_float32 max_nearer = zero, max_same = zero;
+  for (; x + cv::v_float32::nlanes <= n; x += cv::v_float32::nlanes) {
+    const cv::v_int32 vb = cv::vx_load_expand(b + x);
+    const cv::v_float32 vw = cv::vx_load(w + x), vc = cv::vx_load(coverage + x);
+    const cv::v_float32 wc = vw * vc, rc = (one - vw) * vc;
+    const cv::v_float32 at_k = cv::v_reinterpret_as_f32(vb == vk);
+    const cv::v_float32 below_k = cv::v_reinterpret_as_f32((vb == v_before) & (vb > v_none));
+    const cv::v_int32 beyond = vb > vk;
+    const cv::v_float32 beyond_same = cv::v_reinterpret_as_f32(beyond & (vb <= v_last_same));
+    const cv::v_float32 beyond_jump = cv::v_reinterpret_as_f32(beyond & (vb > v_last_same));
+    const cv::v_float32 m = cv::v_select(at_k, wc, cv::v_select(below_k, rc, zero));
+    const cv::v_float32 rest = cv::v_select(at_k, rc, zero);
+    const cv::v_float32 same = cv::v_select(beyond_same, vc, rest_is_same ? rest : zero);
+    const cv::v_float32 jump = cv::v_select(beyond_jump, vc, rest_is_same ? zero : rest);
+    cv::v_store(pm + x, m);
+    cv::v_store(pn + x, jump);
+    cv::v_store(pns + x, same);
+    cv::v_store(pl + x, m * cv::vx_load(l + x));
+    max_nearer = cv::v_max(max_nearer, cv::v_max(jump, same));
+    max_same = cv::v_max(max_same, same);
+  }
+  any_nearer |= cv::v_reduce_max(max_nearer) > 0.0f;
+  any_same |= cv::v_reduce_max(max_same) > 0.0f;
+#endif
+  for (; x < n; ++x) {
+    const Share sh = share_in_layer(b[x], w[x], coverage[x], k, same_levels);
+    pm[x] = sh.m, pn[x] = sh.jump, pns[x] = sh.same, pl[x] = sh.m * l[x];
+    any_nearer |= sh.jump > 0.0f || sh.same > 0.0f;
+    any_same |= sh.same > 0.0f;
+  }
+}
+
+// continue_behind over n pixels of a row (c, q null: not wanted), four or eight at a time with
+// the same arithmetic as one at a time.
+void continue_row(const float* m, const float* ml, const float* jump, const float* same, const float* d,
+                  const float* dl, int n, float* a, float* p, float* c, float* q) {
+  int x = 0;
+#if CV_SIMD
+  const cv::v_float32 one = cv::vx_setall_f32(1.0f), zero = cv::vx_setzero_f32();
+  const cv::v_float32 fifty = cv::vx_setall_f32(50.0f), tiny = cv::vx_setall_f32(1e-6f);
+  for (; x + cv::v_float32::nlanes <= n; x += cv::v_float32::nlanes) {
+    const cv::v_float32 vd = cv::vx_load(d + x);
+    const cv::v_float32 fade = cv::v_min(fifty * vd, one);
+    const cv::v_float32 fill = cv::v_select(vd > tiny, cv::vx_load(dl + x) / vd, zero);
+    const cv::v_float32 ext = cv::vx_load(jump + x) * fade, vc = cv::vx_load(same + x) * fade;
+    cv::v_store(a + x, cv::vx_load(m + x) + ext);
+    cv::v_store(p + x, cv::vx_load(ml + x) + ext * fill);
+    if (c) cv::v_store(c + x, vc), cv::v_store(q + x, vc * fill);
+  }
+#endif
+  for (; x < n; ++x) {
+    const Continued v = continue_behind(m[x], ml[x], jump[x], same[x], d[x], dl[x]);
+    a[x] = v.a, p[x] = v.p;
+    if (c) c[x] = v.c, q[x] = v.q;
+  }
+}
+
 // Layer k when its blur runs reduced by f: its membership m, the nearer coverage (same surface
 // and beyond a jump) and m * radiance are averaged straight into cells of f x f pixels (aligned to
 // the frame), the continuation behind nearer parts and the blurs run on the cells, and the result
@@ -618,12 +687,7 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
       float* pn = n.ptr<float>(r);
       float* pns = ns.ptr<float>(r);
       float* pl = ml.ptr<float>(r);
-      for (int x = 0; x < roi.width; ++x) {
-        const Share sh = share_in_layer(b[x], w[x], cv_[x], k, same_levels);
-        pm[x] = sh.m, pn[x] = sh.jump, pns[x] = sh.same, pl[x] = sh.m * l[x];
-        any_nearer |= sh.jump > 0.0f || sh.same > 0.0f;
-        any_same |= sh.same > 0.0f;
-      }
+      share_row(b, w, cv_, l, roi.width, k, same_levels, pm, pn, pns, pl, any_nearer, any_same);
     }
     LayerImages layer;
     layer.a = m, layer.p = ml;
@@ -638,11 +702,7 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
         const float *pd = d.ptr<float>(r), *pdl = dl.ptr<float>(r);
         float *pa = layer.a.ptr<float>(r), *pp = layer.p.ptr<float>(r);
         float *pc = any_same ? layer.c.ptr<float>(r) : nullptr, *pq = any_same ? layer.q.ptr<float>(r) : nullptr;
-        for (int x = 0; x < roi.width; ++x) {
-          const Continued v = continue_behind(pm[x], pl[x], pn[x], pns[x], pd[x], pdl[x]);
-          pa[x] = v.a, pp[x] = v.p;
-          if (pc) pc[x] = v.c, pq[x] = v.q;
-        }
+        continue_row(pm, pl, pn, pns, pd, pdl, roi.width, pa, pp, pc, pq);
       }
     }
     if (sigma >= options.min_sigma_px && sigma >= 0.25) {  // below 0.25 px smooth() leaves it as it is
