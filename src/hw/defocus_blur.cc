@@ -579,12 +579,12 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
   const cv::Mat& coverage = coverage_in.empty() ? ws.ones_of(radiance.size()) : coverage_in;
   const int rows = radiance.rows, cols = radiance.cols;
 
+  // The CoC's range over the parts (OpenCV's masked min and max run several pixels at a time).
   float coc_min = std::numeric_limits<float>::max(), coc_max = -coc_min;
-  for (int r = 0; r < rows; ++r) {
-    const float* c = signed_coc_px.ptr<float>(r);
-    const std::uint8_t* m = part_mask.ptr<std::uint8_t>(r);
-    for (int x = 0; x < cols; ++x)
-      if (m[x]) coc_min = std::min(coc_min, c[x]), coc_max = std::max(coc_max, c[x]);
+  if (cv::countNonZero(part_mask) > 0) {
+    double lo = 0.0, hi = 0.0;
+    cv::minMaxLoc(signed_coc_px, &lo, &hi, nullptr, nullptr, part_mask);
+    coc_min = static_cast<float>(lo), coc_max = static_cast<float>(hi);
   }
   LOUPE_CHECK(out.data == nullptr || (out.data != radiance.data && out.data != signed_coc_px.data),
               "defocus_blur: out must not be an input");
