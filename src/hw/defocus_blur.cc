@@ -27,6 +27,8 @@ class GrowingImage {
     mat_ = cv::Mat(size, type, store_.data());
     return mat_;
   }
+  // The image the last reset made, with what it holds now.
+  cv::Mat& mat() { return mat_; }
 
  private:
   std::vector<float> store_;
@@ -97,12 +99,118 @@ void smooth_pair(const cv::Mat& a, const cv::Mat& b, cv::Mat& a_out, cv::Mat& b_
   blur_reduced_and_expand(small[1], sigma, f, b_out);
 }
 
+// The continuation's fill: a layer's membership m and radiance ml smoothed with a Gaussian wide
+// enough to run reduced (reduction(sigma) > 1; near-focus layers have sigma >= 6 px), worked on
+// cells of f x f pixels of the layer's work area (f = reduction(sigma), from its corner; the last
+// ones cut by the edge) and read back row by row, bilinearly between cell centres, only as the
+// continuation uses it. Before, the pair was merged, reduced and expanded back over the whole
+// area with cv::resize, whose full-size images cost 18 ms of each of C1's near-focus layers.
+class CellFill {
+ public:
+  // An area of `size` pixels (or cells of a coarse layer) and the fill's sigma in those units.
+  void start(cv::Size size, double sigma) {
+    size_ = size;
+    f_ = reduction(sigma);
+    sigma_ = sigma;
+    cells_ = cv::Size((size.width + f_ - 1) / f_, (size.height + f_ - 1) / f_);
+    sum_m_.reset(cells_, CV_32FC1).setTo(0);
+    sum_ml_.reset(cells_, CV_32FC1).setTo(0);
+  }
+  // Row r of the area's m and ml into the sums of its cells.
+  void add_row(int r, const float* m, const float* ml) {
+    float* sm = sum_m_.mat().ptr<float>(r / f_);
+    float* sl = sum_ml_.mat().ptr<float>(r / f_);
+    for (int c = 0, x = 0; c < cells_.width; ++c) {
+      const int xe = std::min(x + f_, size_.width);
+      float a = 0.0f, b = 0.0f;
+#if CV_SIMD
+      cv::v_float32 va = cv::vx_setzero_f32(), vb = cv::vx_setzero_f32();
+      for (; x + cv::v_float32::nlanes <= xe; x += cv::v_float32::nlanes)
+        va += cv::vx_load(m + x), vb += cv::vx_load(ml + x);
+      a = cv::v_reduce_sum(va), b = cv::v_reduce_sum(vb);
+#endif
+      for (; x < xe; ++x) a += m[x], b += ml[x];
+      sm[c] += a, sl[c] += b;
+    }
+  }
+  // The cells' means, blurred with the rest of the Gaussian (as blur_reduced_and_expand does),
+  // and the columns' places between cell centres.
+  void finish() {
+    cv::Mat& m = sum_m_.mat();
+    cv::Mat& ml = sum_ml_.mat();
+    for (int cy = 0; cy < cells_.height; ++cy) {
+      const float h = static_cast<float>(std::min((cy + 1) * f_, size_.height) - cy * f_);
+      float *pm = m.ptr<float>(cy), *pl = ml.ptr<float>(cy);
+      for (int c = 0; c < cells_.width; ++c) {
+        const float inv = 1.0f / (h * static_cast<float>(std::min((c + 1) * f_, size_.width) - c * f_));
+        pm[c] *= inv, pl[c] *= inv;
+      }
+    }
+    const double s = std::sqrt(std::max(sigma_ * sigma_ / (f_ * f_) - 0.25, 0.01));
+    const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
+    cv::GaussianBlur(m, d_.reset(cells_, CV_32FC1), cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(ml, dl_.reset(cells_, CV_32FC1), cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
+    xi_.resize(static_cast<std::size_t>(size_.width)), xt_.resize(xi_.size());
+    run_start_.clear();
+    for (int x = 0; x < size_.width; ++x) {
+      place(x, cells_.width, xi_[x], xt_[x]);
+      if (x == 0 || xi_[x] != xi_[x - 1]) run_start_.push_back(x);
+    }
+    run_start_.push_back(size_.width);
+    rd_.resize(static_cast<std::size_t>(cells_.width)), rdl_.resize(rd_.size());
+  }
+  // The fill along row r: d (membership) and dl (radiance), size.width values each.
+  void row(int r, float* d, float* dl) {
+    int j;
+    float t;
+    place(r, cells_.height, j, t);
+    const int j1 = std::min(j + 1, cells_.height - 1);
+    const cv::Mat& D = d_.mat();
+    const cv::Mat& DL = dl_.mat();
+    const float *d0 = D.ptr<float>(j), *d1 = D.ptr<float>(j1), *l0 = DL.ptr<float>(j), *l1 = DL.ptr<float>(j1);
+    for (int c = 0; c < cells_.width; ++c) rd_[c] = d0[c] + t * (d1[c] - d0[c]), rdl_[c] = l0[c] + t * (l1[c] - l0[c]);
+    rd_.push_back(rd_.back()), rdl_.push_back(rdl_.back());  // the last cell has no right neighbour
+    // Runs of pixels between the same two cell centres, several at a time.
+    for (std::size_t q = 0; q + 1 < run_start_.size(); ++q) {
+      const int i = xi_[run_start_[q]];
+      const float d0 = rd_[i], dd = rd_[i + 1] - rd_[i], l0 = rdl_[i], dd_l = rdl_[i + 1] - rdl_[i];
+      int x = run_start_[q];
+      const int xe = run_start_[q + 1];
+#if CV_SIMD
+      const cv::v_float32 vd0 = cv::vx_setall_f32(d0), vdd = cv::vx_setall_f32(dd);
+      const cv::v_float32 vl0 = cv::vx_setall_f32(l0), vdl = cv::vx_setall_f32(dd_l);
+      for (; x + cv::v_float32::nlanes <= xe; x += cv::v_float32::nlanes) {
+        const cv::v_float32 u = cv::vx_load(xt_.data() + x);
+        cv::v_store(d + x, vd0 + u * vdd), cv::v_store(dl + x, vl0 + u * vdl);
+      }
+#endif
+      for (; x < xe; ++x) d[x] = d0 + xt_[x] * dd, dl[x] = l0 + xt_[x] * dd_l;
+    }
+    rd_.pop_back(), rdl_.pop_back();
+  }
+
+ private:
+  // Pixel x's place between the centres of n cells: cell i and the fraction t towards i + 1.
+  void place(int x, int n, int& i, float& t) const {
+    const float u = std::clamp((static_cast<float>(x) + 0.5f) / static_cast<float>(f_) - 0.5f, 0.0f,
+                               static_cast<float>(n - 1));
+    i = std::min(static_cast<int>(u), std::max(n - 2, 0));
+    t = n > 1 ? u - static_cast<float>(i) : 0.0f;
+  }
+  cv::Size size_, cells_;
+  int f_ = 1;
+  double sigma_ = 0.0;
+  GrowingImage sum_m_, sum_ml_, d_, dl_;
+  std::vector<int> xi_, run_start_;
+  std::vector<float> xt_, rd_, rdl_;
+};
+
 // Full-frame work images, kept between calls: fresh 20 MB buffers per layer cost more in page
 // faults than the blur itself.
 struct Workspace {
-  cv::Mat m, n, ns, ml, a, p, c, q, d, dl, ba, bp, bc, bq, weight, bin, ones, cont, cont_radiance, cont_sigma, uncovered;
+  cv::Mat m, n, ns, ml, a, p, c, q, d, ba, bp, bc, bq, weight, bin, ones, cont, cont_radiance, cont_sigma, uncovered;
   void ensure(cv::Size size) {
-    for (cv::Mat* x : {&m, &n, &ns, &ml, &a, &p, &c, &q, &d, &dl, &ba, &bp, &bc, &bq, &weight, &cont, &cont_radiance, &cont_sigma,
+    for (cv::Mat* x : {&m, &n, &ns, &ml, &a, &p, &c, &q, &d, &ba, &bp, &bc, &bq, &weight, &cont, &cont_radiance, &cont_sigma,
                        &uncovered})
       x->create(size, CV_32FC1);
     bin.create(size, CV_16SC1);
@@ -437,9 +545,19 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   cv::Mat a = M, p = ML;
   if (any_nearer) {
     const double s_fill = std::sqrt(std::max(sigma_fill * sigma_fill / (fc * fc) - 0.25, 0.01));
-    smooth_pair(M, ML, D, DL, s_fill);
+    // A wide fill runs on cells of these cells (CellFill), a narrow one as smooth() has it.
+    const bool on_cells = reduction(s_fill) > 1;
+    thread_local CellFill fill;
+    if (on_cells) {
+      fill.start(cells_size, s_fill);
+      for (int cy = 0; cy < ch; ++cy) fill.add_row(cy, M.ptr<float>(cy), ML.ptr<float>(cy));
+      fill.finish();
+    } else {
+      smooth_pair(M, ML, D, DL, s_fill);
+    }
     for (int cy = 0; cy < ch; ++cy) {
       const float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+      if (on_cells) fill.row(cy, D.ptr<float>(cy), DL.ptr<float>(cy));
       const float *pd = D.ptr<float>(cy), *pdl = DL.ptr<float>(cy);
       float *pa = A.ptr<float>(cy), *pp = P.ptr<float>(cy), *pc = C.ptr<float>(cy), *pq = Q.ptr<float>(cy);
       for (int c = 0; c < cw; ++c) {
@@ -678,6 +796,8 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
     // same surface (which hide layer k's continuation).
     cv::Mat m = ws.m(roi), n = ws.n(roi), ns = ws.ns(roi), ml = ws.ml(roi);
     bool any_nearer = false, any_same = false;
+    thread_local CellFill fill;
+    fill.start(roi.size(), sigma_fill);
     for (int r = 0; r < roi.height; ++r) {
       const std::int16_t* b = bin.ptr<std::int16_t>(r + roi.y) + roi.x;
       const float* w = weight.ptr<float>(r + roi.y) + roi.x;
@@ -688,18 +808,21 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
       float* pns = ns.ptr<float>(r);
       float* pl = ml.ptr<float>(r);
       share_row(b, w, cv_, l, roi.width, k, same_levels, pm, pn, pns, pl, any_nearer, any_same);
+      fill.add_row(r, pm, pl);
     }
     LayerImages layer;
     layer.a = m, layer.p = ml;
     if (any_nearer) {
       // Layer k continued behind the nearer pixels, fading out where it is far away.
-      cv::Mat d = ws.d(roi), dl = ws.dl(roi);
-      smooth_pair(m, ml, d, dl, sigma_fill);
+      fill.finish();
+      thread_local std::vector<float> fill_d, fill_dl;  // one row of the fill
+      fill_d.resize(static_cast<std::size_t>(roi.width)), fill_dl.resize(fill_d.size());
       layer.a = ws.a(roi), layer.p = ws.p(roi);
       if (any_same) layer.c = ws.c(roi), layer.q = ws.q(roi);
       for (int r = 0; r < roi.height; ++r) {
         const float *pm = m.ptr<float>(r), *pn = n.ptr<float>(r), *pns = ns.ptr<float>(r), *pl = ml.ptr<float>(r);
-        const float *pd = d.ptr<float>(r), *pdl = dl.ptr<float>(r);
+        fill.row(r, fill_d.data(), fill_dl.data());
+        const float *pd = fill_d.data(), *pdl = fill_dl.data();
         float *pa = layer.a.ptr<float>(r), *pp = layer.p.ptr<float>(r);
         float *pc = any_same ? layer.c.ptr<float>(r) : nullptr, *pq = any_same ? layer.q.ptr<float>(r) : nullptr;
         continue_row(pm, pl, pn, pns, pd, pdl, roi.width, pa, pp, pc, pq);
