@@ -484,6 +484,59 @@ void continue_row(const float* m, const float* ml, const float* jump, const floa
   }
 }
 
+// Per cell of kBinCell x kBinCell pixels of the frame and per bin, the sums a coarse layer's
+// cells are made of (share_in_layer): of w x coverage and (1 - w) x coverage, those times the
+// radiance, and of the coverage of the bins from each one on. Made in one pass over the frame, it
+// gives every layer whose cells are kBinCell or more pixels wide its sums from these few cells
+// instead of from a pass over every pixel in front of it (C1's seven widest layers each spent
+// about 5 ms so).
+constexpr int kBinCellShift = 4, kBinCell = 1 << kBinCellShift;
+struct BinCells {
+  struct Sums {
+    float w, r, wl, rl;  // w x coverage, (1 - w) x coverage, each times the radiance
+  };
+  int gw = 0, gh = 0, n = 0;  // cells across and down; bins
+  std::vector<Sums> sums;     // [(cy gw + cx) n + b]
+  std::vector<double> from;   // [(cy gw + cx) (n + 1) + b]: coverage of bins b..n-1 (double: a
+                              // difference of two is exactly 0 where no bin between has any)
+  void build(const cv::Mat& bin, const cv::Mat& weight, const cv::Mat& coverage, const cv::Mat& radiance, int bins) {
+    n = bins, gw = (bin.cols + kBinCell - 1) / kBinCell, gh = (bin.rows + kBinCell - 1) / kBinCell;
+    const std::size_t cells = static_cast<std::size_t>(gw) * gh;
+    sums.assign(cells * n, Sums{0.0f, 0.0f, 0.0f, 0.0f});
+    std::vector<double>& cov = cov_;
+    cov.assign(cells * n, 0.0);
+    for (int y = 0; y < bin.rows; ++y) {
+      const std::int16_t* b = bin.ptr<std::int16_t>(y);
+      const float *w = weight.ptr<float>(y), *c = coverage.ptr<float>(y), *l = radiance.ptr<float>(y);
+      const std::size_t row = static_cast<std::size_t>(y >> kBinCellShift) * gw;
+      // Runs of one bin within one cell are summed first.
+      int run_b = -1, run_c = 0;
+      Sums s{0.0f, 0.0f, 0.0f, 0.0f};
+      float sc = 0.0f;
+      const auto flush = [&] {
+        if (run_b < 0) return;
+        const std::size_t i = (row + run_c) * n + run_b;
+        sums[i].w += s.w, sums[i].r += s.r, sums[i].wl += s.wl, sums[i].rl += s.rl, cov[i] += sc;
+        s = Sums{0.0f, 0.0f, 0.0f, 0.0f}, sc = 0.0f;
+      };
+      for (int x = 0; x < bin.cols; ++x) {
+        if (b[x] < 0) continue;
+        const int cx = x >> kBinCellShift;
+        if (b[x] != run_b || cx != run_c) flush(), run_b = b[x], run_c = cx;
+        const float m = w[x] * c[x], rest = (1.0f - w[x]) * c[x];
+        s.w += m, s.r += rest, s.wl += m * l[x], s.rl += rest * l[x], sc += c[x];
+      }
+      flush();
+    }
+    from.assign(cells * (n + 1), 0.0);
+    for (std::size_t i = 0; i < cells; ++i)
+      for (int k = n - 1; k >= 0; --k) from[i * (n + 1) + k] = from[i * (n + 1) + k + 1] + cov[i * n + k];
+  }
+
+ private:
+  std::vector<double> cov_;
+};
+
 // Layer k when its blur runs reduced by f: its membership m, the nearer coverage (same surface
 // and beyond a jump) and m * radiance are averaged straight into cells of f x f pixels (aligned to
 // the frame), the continuation behind nearer parts and the blurs run on the cells, and the result
@@ -492,7 +545,7 @@ void continue_row(const float* m, const float* ml, const float* jump, const floa
 // nothing visible.
 void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& weight, const cv::Mat& coverage, int k,
                   int same_levels, double sigma, double sigma_fill, int f, const cv::Rect& roi,
-                  const std::vector<Span>& spans, Composite& comp) {
+                  const std::vector<Span>& spans, const BinCells* bin_cells, Composite& comp) {
   const int rows = comp.out.rows, cols = comp.out.cols;
   const int gx0 = roi.x / f, gy0 = roi.y / f;
   const int cw = (roi.x + roi.width + f - 1) / f - gx0, ch = (roi.y + roi.height + f - 1) / f - gy0;
@@ -510,24 +563,52 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   cv::Mat BA = store[10].reset(cells_size, CV_32FC1), BP = store[11].reset(cells_size, CV_32FC1),
           BC = store[12].reset(cells_size, CV_32FC1), BQ = store[13].reset(cells_size, CV_32FC1);
   for (cv::Mat* x : {&M, &N, &NS, &ML}) x->setTo(0);
-  for (int y = py0; y < py1; ++y) {
-    const Span& s = spans[y];
-    if (s.x1 < s.x0) continue;
-    const std::int16_t* b = bin.ptr<std::int16_t>(y);
-    const float* w = weight.ptr<float>(y);
-    const float* cv_ = coverage.ptr<float>(y);
-    const float* l = radiance.ptr<float>(y);
-    const int cy = y / f - gy0;
-    float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
-    const int xa = std::max(s.x0, px0), xb = std::min(s.x1 + 1, px1);
-    for (int x = xa; x < xb;) {
-      const int c = x / f - gx0, xe = std::min((x / f + 1) * f, xb);
-      float sm = 0.0f, sn = 0.0f, sns = 0.0f, sl = 0.0f;
-      for (; x < xe; ++x) {
-        const Share sh = share_in_layer(b[x], w[x], cv_[x], k, same_levels);
-        sm += sh.m, sn += sh.jump, sns += sh.same, sl += sh.m * l[x];
+  if (bin_cells != nullptr && f >= kBinCell) {
+    // From the bins' cells: members of bin k share w, and the rest is nearer; members of bin k - 1
+    // share 1 - w; bins beyond k are nearer (up to k + same_levels the same surface).
+    const BinCells& bc = *bin_cells;
+    const int n = bc.n, per = f >> kBinCellShift;
+    const int nearest_same = same_levels >= 0 ? std::min(k + same_levels + 1, n) : k + 1;
+    for (int cy = 0; cy < ch; ++cy) {
+      float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+      const int by0 = (gy0 + cy) * per, by1 = std::min(by0 + per, bc.gh);
+      for (int c = 0; c < cw; ++c) {
+        const int bx0 = (gx0 + c) * per, bx1 = std::min(bx0 + per, bc.gw);
+        double m = 0.0, ml = 0.0, rest = 0.0, same = 0.0, jump = 0.0;
+        for (int by = by0; by < by1; ++by)
+          for (int bx = bx0; bx < bx1; ++bx) {
+            const std::size_t cell = static_cast<std::size_t>(by) * bc.gw + bx;
+            const BinCells::Sums& e = bc.sums[cell * n + k];
+            m += e.w, ml += e.wl, rest += e.r;
+            if (k > 0) m += bc.sums[cell * n + k - 1].r, ml += bc.sums[cell * n + k - 1].rl;
+            const double* from = bc.from.data() + cell * (n + 1);
+            same += from[k + 1] - from[nearest_same], jump += from[nearest_same];
+          }
+        (same_levels >= 0 ? same : jump) += rest;
+        pm[c] = static_cast<float>(m), pl[c] = static_cast<float>(ml);
+        pn[c] = static_cast<float>(jump), pns[c] = static_cast<float>(same);
       }
-      pm[c] += sm, pn[c] += sn, pns[c] += sns, pl[c] += sl;
+    }
+  } else {
+    for (int y = py0; y < py1; ++y) {
+      const Span& s = spans[y];
+      if (s.x1 < s.x0) continue;
+      const std::int16_t* b = bin.ptr<std::int16_t>(y);
+      const float* w = weight.ptr<float>(y);
+      const float* cv_ = coverage.ptr<float>(y);
+      const float* l = radiance.ptr<float>(y);
+      const int cy = y / f - gy0;
+      float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
+      const int xa = std::max(s.x0, px0), xb = std::min(s.x1 + 1, px1);
+      for (int x = xa; x < xb;) {
+        const int c = x / f - gx0, xe = std::min((x / f + 1) * f, xb);
+        float sm = 0.0f, sn = 0.0f, sns = 0.0f, sl = 0.0f;
+        for (; x < xe; ++x) {
+          const Share sh = share_in_layer(b[x], w[x], cv_[x], k, same_levels);
+          sm += sh.m, sn += sh.jump, sns += sh.same, sl += sh.m * l[x];
+        }
+        pm[c] += sm, pn[c] += sn, pns[c] += sns, pl[c] += sl;
+      }
     }
   }
   bool any_nearer = false, any_same = false;
@@ -778,18 +859,35 @@ void defocus_blur(const cv::Mat& radiance, const cv::Mat& signed_coc_px, const c
   for (int k = n_levels - 2; k >= 0; --k)
     nearer_sigma[k] = std::max(nearer_sigma[k + 1], x1[k + 1] < 0 ? 0.0 : defocus_sigma_px(levels[k + 1], options.in_focus_sigma_px));
 
+  // Layer k's blur, the fill's, and the area its work covers.
+  const auto fill_sigma = [&](int k, double sigma) { return std::max({2.0 * sigma, 6.0, nearer_sigma[k]}); };
+  const auto work_area = [&](int k, double sigma, double sigma_fill) {
+    const int margin = static_cast<int>(std::ceil(3.0 * sigma + 3.0 * sigma_fill)) + 1;
+    return cv::Rect(cv::Point(x0[k] - margin, y0[k] - margin), cv::Point(x1[k] + margin + 1, y1[k] + margin + 1)) &
+           cv::Rect(0, 0, cols, rows);
+  };
+  // The bins' cells, when the layers wide enough to be made from them would otherwise look at
+  // more than about twice the frame's pixels (the cells cost about one pass over them).
+  double wide_area = 0.0;
+  for (int k = 0; k < n_levels; ++k) {
+    const double sigma = defocus_sigma_px(levels[k], options.in_focus_sigma_px);
+    if (x1[k] >= 0 && sigma >= options.min_sigma_px && reduction(sigma) >= kBinCell)
+      wide_area += work_area(k, sigma, fill_sigma(k, sigma)).area();
+  }
+  const bool use_bin_cells = wide_area > 2.0 * rows * cols;
+  thread_local BinCells bin_cells;
+  if (use_bin_cells) bin_cells.build(bin, weight, coverage, radiance, n_levels);
+
   for (int k = 0; k < n_levels; ++k) {  // back to front
     if (x1[k] < 0) continue;
     const double sigma = defocus_sigma_px(levels[k], options.in_focus_sigma_px);
     comp.sigma = static_cast<float>(sigma);
-    const double sigma_fill = std::max({2.0 * sigma, 6.0, nearer_sigma[k]});  // >= 6: runs reduced
-    const int margin = static_cast<int>(std::ceil(3.0 * sigma + 3.0 * sigma_fill)) + 1;
-    const cv::Rect roi = cv::Rect(cv::Point(x0[k] - margin, y0[k] - margin),
-                                  cv::Point(x1[k] + margin + 1, y1[k] + margin + 1)) &
-                         cv::Rect(0, 0, cols, rows);
+    const double sigma_fill = fill_sigma(k, sigma);  // >= 6: runs reduced
+    const cv::Rect roi = work_area(k, sigma, sigma_fill);
     const int f = reduction(sigma);
     if (sigma >= options.min_sigma_px && f > 1) {
-      coarse_layer(radiance, bin, weight, coverage, k, same_levels, sigma, sigma_fill, f, roi, level_spans[k], comp);
+      coarse_layer(radiance, bin, weight, coverage, k, same_levels, sigma, sigma_fill, f, roi, level_spans[k],
+                   use_bin_cells ? &bin_cells : nullptr, comp);
       continue;
     }
     // m: membership in layer k; n, ns: coverage by nearer layers beyond a depth jump and of the
