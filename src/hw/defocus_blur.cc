@@ -100,11 +100,14 @@ void smooth_pair(const cv::Mat& a, const cv::Mat& b, cv::Mat& a_out, cv::Mat& b_
 }
 
 // The continuation's fill: a layer's membership m and radiance ml smoothed with a Gaussian wide
-// enough to run reduced (reduction(sigma) > 1; near-focus layers have sigma >= 6 px), worked on
-// cells of f x f pixels of the layer's work area (f = reduction(sigma), from its corner; the last
-// ones cut by the edge) and read back row by row, bilinearly between cell centres, only as the
-// continuation uses it. Before, the pair was merged, reduced and expanded back over the whole
-// area with cv::resize, whose full-size images cost 18 ms of each of C1's near-focus layers.
+// enough to run reduced (reduction(sigma) > 1; near-focus layers have sigma >= 6 px), as
+// smooth_pair() does it (reduced by area to ceil(size / f) cells, the rest of the Gaussian there,
+// linear back), but summed into the cells row by row as the shares are made and read back row by
+// row only as the continuation uses it: smooth_pair's merged, reduced and expanded full-size
+// images cost 18 ms of each of C1's near-focus layers. The cells and the weights are those of
+// cv::resize's INTER_AREA and INTER_LINEAR, so the fill is the same to within rounding: the line
+// extraction of paper 000's features is sensitive enough to a fill of other cells (cells of
+// exactly f pixels moved one of B's lines in C1 by 1.6 px).
 class CellFill {
  public:
   // An area of `size` pixels (or cells of a coarse layer) and the fill's sigma in those units.
@@ -113,47 +116,44 @@ class CellFill {
     f_ = reduction(sigma);
     sigma_ = sigma;
     cells_ = cv::Size((size.width + f_ - 1) / f_, (size.height + f_ - 1) / f_);
+    area_weights(size.width, cells_.width, cols_);
+    area_weights(size.height, cells_.height, rows_);
     sum_m_.reset(cells_, CV_32FC1).setTo(0);
     sum_ml_.reset(cells_, CV_32FC1).setTo(0);
+    row_m_.resize(static_cast<std::size_t>(cells_.width)), row_ml_.resize(row_m_.size());
   }
   // Row r of the area's m and ml into the sums of its cells.
   void add_row(int r, const float* m, const float* ml) {
-    float* sm = sum_m_.mat().ptr<float>(r / f_);
-    float* sl = sum_ml_.mat().ptr<float>(r / f_);
-    for (int c = 0, x = 0; c < cells_.width; ++c) {
-      const int xe = std::min(x + f_, size_.width);
+    for (int c = 0; c < cells_.width; ++c) row_m_[c] = row_ml_[c] = 0.0f;
+    for (const Weight& w : cols_.weights) {
       float a = 0.0f, b = 0.0f;
+      int x = w.x0;
 #if CV_SIMD
       cv::v_float32 va = cv::vx_setzero_f32(), vb = cv::vx_setzero_f32();
-      for (; x + cv::v_float32::nlanes <= xe; x += cv::v_float32::nlanes)
+      for (; x + cv::v_float32::nlanes <= w.x1; x += cv::v_float32::nlanes)
         va += cv::vx_load(m + x), vb += cv::vx_load(ml + x);
       a = cv::v_reduce_sum(va), b = cv::v_reduce_sum(vb);
 #endif
-      for (; x < xe; ++x) a += m[x], b += ml[x];
-      sm[c] += a, sl[c] += b;
+      for (; x < w.x1; ++x) a += m[x], b += ml[x];
+      row_m_[w.cell] += w.w * a, row_ml_[w.cell] += w.w * b;
+    }
+    for (int i = rows_.first[r]; i < rows_.first[r + 1]; ++i) {
+      const Weight& w = rows_.by_pixel[i];
+      float *sm = sum_m_.mat().ptr<float>(w.cell), *sl = sum_ml_.mat().ptr<float>(w.cell);
+      for (int c = 0; c < cells_.width; ++c) sm[c] += w.w * row_m_[c], sl[c] += w.w * row_ml_[c];
     }
   }
-  // The cells' means, blurred with the rest of the Gaussian (as blur_reduced_and_expand does),
-  // and the columns' places between cell centres.
+  // The rest of the Gaussian on the cells (as blur_reduced_and_expand does) and the columns'
+  // places between cell centres.
   void finish() {
-    cv::Mat& m = sum_m_.mat();
-    cv::Mat& ml = sum_ml_.mat();
-    for (int cy = 0; cy < cells_.height; ++cy) {
-      const float h = static_cast<float>(std::min((cy + 1) * f_, size_.height) - cy * f_);
-      float *pm = m.ptr<float>(cy), *pl = ml.ptr<float>(cy);
-      for (int c = 0; c < cells_.width; ++c) {
-        const float inv = 1.0f / (h * static_cast<float>(std::min((c + 1) * f_, size_.width) - c * f_));
-        pm[c] *= inv, pl[c] *= inv;
-      }
-    }
     const double s = std::sqrt(std::max(sigma_ * sigma_ / (f_ * f_) - 0.25, 0.01));
     const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
-    cv::GaussianBlur(m, d_.reset(cells_, CV_32FC1), cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
-    cv::GaussianBlur(ml, dl_.reset(cells_, CV_32FC1), cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(sum_m_.mat(), d_.reset(cells_, CV_32FC1), cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(sum_ml_.mat(), dl_.reset(cells_, CV_32FC1), cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
     xi_.resize(static_cast<std::size_t>(size_.width)), xt_.resize(xi_.size());
     run_start_.clear();
     for (int x = 0; x < size_.width; ++x) {
-      place(x, cells_.width, xi_[x], xt_[x]);
+      place(x, size_.width, cells_.width, xi_[x], xt_[x]);
       if (x == 0 || xi_[x] != xi_[x - 1]) run_start_.push_back(x);
     }
     run_start_.push_back(size_.width);
@@ -163,7 +163,7 @@ class CellFill {
   void row(int r, float* d, float* dl) {
     int j;
     float t;
-    place(r, cells_.height, j, t);
+    place(r, size_.height, cells_.height, j, t);
     const int j1 = std::min(j + 1, cells_.height - 1);
     const cv::Mat& D = d_.mat();
     const cv::Mat& DL = dl_.mat();
@@ -190,17 +190,53 @@ class CellFill {
   }
 
  private:
-  // Pixel x's place between the centres of n cells: cell i and the fraction t towards i + 1.
-  void place(int x, int n, int& i, float& t) const {
-    const float u = std::clamp((static_cast<float>(x) + 0.5f) / static_cast<float>(f_) - 0.5f, 0.0f,
-                               static_cast<float>(n - 1));
-    i = std::min(static_cast<int>(u), std::max(n - 2, 0));
-    t = n > 1 ? u - static_cast<float>(i) : 0.0f;
+  // A run [x0, x1) of pixels that goes into `cell` with weight w (INTER_AREA's: the overlap of
+  // the pixel and the cell's interval, over that interval's length).
+  struct Weight {
+    int cell, x0, x1;
+    float w;
+  };
+  struct AreaWeights {
+    std::vector<Weight> weights;   // by cell
+    std::vector<Weight> by_pixel;  // the same one pixel each, by pixel: pixel x's are
+    std::vector<int> first;        // by_pixel[first[x], first[x + 1])
+  };
+  // cv::resize's INTER_AREA from n pixels to cells of n / cells pixels each (its table of weights).
+  static void area_weights(int n, int cells, AreaWeights& out) {
+    out.weights.clear();
+    const double scale = static_cast<double>(n) / cells;
+    for (int c = 0; c < cells; ++c) {
+      const double fx1 = c * scale, fx2 = fx1 + scale;
+      const double width = std::min(scale, n - fx1);
+      int x1 = static_cast<int>(std::ceil(fx1)), x2 = static_cast<int>(std::floor(fx2));
+      x2 = std::min(x2, n - 1), x1 = std::min(x1, x2);
+      if (x1 - fx1 > 1e-3) out.weights.push_back({c, x1 - 1, x1, static_cast<float>((x1 - fx1) / width)});
+      if (x2 > x1) out.weights.push_back({c, x1, x2, static_cast<float>(1.0 / width)});
+      if (fx2 - x2 > 1e-3)
+        out.weights.push_back({c, x2, x2 + 1, static_cast<float>(std::min(std::min(fx2 - x2, 1.0), width) / width)});
+    }
+    out.by_pixel.clear();
+    for (const Weight& w : out.weights)
+      for (int x = w.x0; x < w.x1; ++x) out.by_pixel.push_back({w.cell, x, x + 1, w.w});
+    std::stable_sort(out.by_pixel.begin(), out.by_pixel.end(), [](const Weight& a, const Weight& b) { return a.x0 < b.x0; });
+    out.first.assign(static_cast<std::size_t>(n) + 1, static_cast<int>(out.by_pixel.size()));
+    for (std::size_t i = out.by_pixel.size(); i-- > 0;) out.first[out.by_pixel[i].x0] = static_cast<int>(i);
+    for (int x = n; x-- > 0;) out.first[x] = std::min(out.first[x], out.first[x + 1]);
+  }
+  // Pixel x's place between the centres of the cells, as INTER_LINEAR maps an image of `cells`
+  // pixels onto n: cell i and the fraction t towards i + 1.
+  static void place(int x, int n, int cells, int& i, float& t) {
+    const float u = std::clamp((static_cast<float>(x) + 0.5f) * static_cast<float>(cells) / static_cast<float>(n) - 0.5f,
+                               0.0f, static_cast<float>(cells - 1));
+    i = std::min(static_cast<int>(u), std::max(cells - 2, 0));
+    t = cells > 1 ? u - static_cast<float>(i) : 0.0f;
   }
   cv::Size size_, cells_;
   int f_ = 1;
   double sigma_ = 0.0;
+  AreaWeights cols_, rows_;
   GrowingImage sum_m_, sum_ml_, d_, dl_;
+  std::vector<float> row_m_, row_ml_;
   std::vector<int> xi_, run_start_;
   std::vector<float> xt_, rd_, rdl_;
 };
