@@ -11,9 +11,11 @@
 // blur in front of it), so a surface cut into two layers has no seam and a sharp part in front of a blurred one does not bleed into
 // it, while a blurred part in front spreads over its sharp surroundings as a real lens does.
 // A layer whose blur is wide (sigma >= 3 px) is worked entirely on cells of 2^j x 2^j pixels,
-// accumulated straight from the frame over the columns it touches, and interpolated back only
-// where it is non-zero while it is composited; narrow ones run at full resolution within their
-// bounding box.
+// accumulated straight from the frame over the columns it touches (the widest from per-bin sums
+// over cells of 16 x 16 pixels made once per frame), and interpolated back only where it is
+// non-zero while it is composited; narrow ones run at full resolution within their bounding box.
+// The continuation's fill (its normalised convolution) runs on reduced cells too, summed as the
+// layer's shares are made and read back row by row where it is used.
 //
 // The kernel is a Gaussian with sigma = CoC diameter / 4 (the second moment of the uniform disc
 // of geometric optics), combined in quadrature with the in-focus PSF sigma (diffraction).
