@@ -42,72 +42,28 @@ int reduction(double sigma) {
   return f;
 }
 
-// The size an image is reduced to by f.
-cv::Size reduced_size(const cv::Mat& src, int f) { return cv::Size((src.cols + f - 1) / f, (src.rows + f - 1) / f); }
-
-// The rest of a Gaussian of sigma (px) run reduced by f: the image reduced (area) is blurred with
-// the reduced kernel and brought back to dst's size (linear).
-void blur_reduced_and_expand(const cv::Mat& small, double sigma, int f, cv::Mat& dst) {
-  thread_local GrowingImage blurred_store;
-  cv::Mat& blurred = blurred_store.reset(small.size(), small.type());
-  const double s = std::sqrt(std::max(sigma * sigma / (f * f) - 0.25, 0.01));
-  const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
-  cv::GaussianBlur(small, blurred, cv::Size(k, k), s, s, cv::BORDER_REPLICATE);
-  cv::resize(blurred, dst, dst.size(), 0, 0, cv::INTER_LINEAR);
-}
-
-// A Gaussian of sigma (px) from src into dst (same size; may be a view). Wide ones run on the
-// image reduced by f = 2^j (area down, linear up; together they add about (f/2)^2 of variance,
-// which the coarse kernel leaves out).
+// A narrow Gaussian of sigma (px, reduction(sigma) == 1: wider ones run on cells, CellFill) from
+// src into dst (same size; may be a view).
 void smooth(const cv::Mat& src, cv::Mat& dst, double sigma) {
   if (sigma < 0.25) {
     src.copyTo(dst);
     return;
   }
-  const int f = reduction(sigma);
-  if (f == 1) {
-    const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
-    // Isolated: src may be a view, and what lies around it in its parent is not part of it.
-    cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
-    return;
-  }
-  thread_local GrowingImage small_store;
-  cv::Mat& small = small_store.reset(reduced_size(src, f), src.type());
-  cv::resize(src, small, small.size(), 0, 0, cv::INTER_AREA);
-  blur_reduced_and_expand(small, sigma, f, dst);
-}
-
-// smooth() of two images of one size with one sigma: where it runs reduced, both are reduced in one
-// pass over a two-channel image (cv::resize's area reduction works per channel with the same
-// weights, so each comes out as alone, bit for bit, in about half the time of two passes).
-void smooth_pair(const cv::Mat& a, const cv::Mat& b, cv::Mat& a_out, cv::Mat& b_out, double sigma) {
-  const int f = reduction(sigma);
-  if (sigma < 0.25 || f == 1) {
-    smooth(a, a_out, sigma);
-    smooth(b, b_out, sigma);
-    return;
-  }
-  thread_local GrowingImage pair_store, small_pair_store, small_store[2];
-  cv::Mat& pair = pair_store.reset(a.size(), CV_32FC2);
-  const cv::Mat both[2] = {a, b};
-  cv::merge(both, 2, pair);
-  cv::Mat& small_pair = small_pair_store.reset(reduced_size(a, f), CV_32FC2);
-  cv::resize(pair, small_pair, small_pair.size(), 0, 0, cv::INTER_AREA);
-  cv::Mat small[2] = {small_store[0].reset(small_pair.size(), CV_32FC1), small_store[1].reset(small_pair.size(), CV_32FC1)};
-  cv::split(small_pair, small);
-  blur_reduced_and_expand(small[0], sigma, f, a_out);
-  blur_reduced_and_expand(small[1], sigma, f, b_out);
+  const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
+  // Isolated: src may be a view, and what lies around it in its parent is not part of it.
+  cv::GaussianBlur(src, dst, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
 }
 
 // The continuation's fill: a layer's membership m and radiance ml smoothed with a Gaussian wide
-// enough to run reduced (reduction(sigma) > 1; near-focus layers have sigma >= 6 px), as
-// smooth_pair() does it (reduced by area to ceil(size / f) cells, the rest of the Gaussian there,
-// linear back), but summed into the cells row by row as the shares are made and read back row by
-// row only as the continuation uses it: smooth_pair's merged, reduced and expanded full-size
-// images cost 18 ms of each of C1's near-focus layers. The cells and the weights are those of
-// cv::resize's INTER_AREA and INTER_LINEAR, so the fill is the same to within rounding: the line
-// extraction of paper 000's features is sensitive enough to a fill of other cells (cells of
-// exactly f pixels moved one of B's lines in C1 by 1.6 px).
+// enough to run reduced (reduction(sigma) > 1; near-focus layers have sigma >= 6 px): reduced by
+// area to ceil(size / f) cells, blurred there with the rest of the Gaussian (reduction by f and
+// linear expansion add about (f/2)^2 of variance, which the coarse kernel leaves out), linear
+// back. The cells are summed row by row as the shares are made and read back row by row only as
+// the continuation uses it: the full-size images of merging, reducing and expanding the pair with
+// cv::resize cost 18 ms of each of C1's near-focus layers. The cells and the weights are those of
+// cv::resize's INTER_AREA and INTER_LINEAR, so the fill is the one cv::resize gave to within
+// rounding: the line extraction of paper 000's features is sensitive enough to a fill of other
+// cells (cells of exactly f pixels moved one of B's lines in C1 by 1.6 px).
 class CellFill {
  public:
   // An area of `size` pixels (or cells of a coarse layer) and the fill's sigma in those units.
@@ -143,8 +99,7 @@ class CellFill {
       for (int c = 0; c < cells_.width; ++c) sm[c] += w.w * row_m_[c], sl[c] += w.w * row_ml_[c];
     }
   }
-  // The rest of the Gaussian on the cells (as blur_reduced_and_expand does) and the columns'
-  // places between cell centres.
+  // The rest of the Gaussian on the cells and the columns' places between cell centres.
   void finish() {
     const double s = std::sqrt(std::max(sigma_ * sigma_ / (f_ * f_) - 0.25, 0.01));
     const int k = 2 * static_cast<int>(std::ceil(3.0 * s)) + 1;
@@ -662,7 +617,7 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
   cv::Mat a = M, p = ML;
   if (any_nearer) {
     const double s_fill = std::sqrt(std::max(sigma_fill * sigma_fill / (fc * fc) - 0.25, 0.01));
-    // A wide fill runs on cells of these cells (CellFill), a narrow one as smooth() has it.
+    // A wide fill runs on cells of these cells (CellFill), a narrow one on them.
     const bool on_cells = reduction(s_fill) > 1;
     thread_local CellFill fill;
     if (on_cells) {
@@ -670,7 +625,8 @@ void coarse_layer(const cv::Mat& radiance, const cv::Mat& bin, const cv::Mat& we
       for (int cy = 0; cy < ch; ++cy) fill.add_row(cy, M.ptr<float>(cy), ML.ptr<float>(cy));
       fill.finish();
     } else {
-      smooth_pair(M, ML, D, DL, s_fill);
+      smooth(M, D, s_fill);
+      smooth(ML, DL, s_fill);
     }
     for (int cy = 0; cy < ch; ++cy) {
       const float *pm = M.ptr<float>(cy), *pn = N.ptr<float>(cy), *pns = NS.ptr<float>(cy), *pl = ML.ptr<float>(cy);
