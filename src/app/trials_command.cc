@@ -46,6 +46,7 @@ struct TrialsArgs {
   bool same_bench = false;
   std::string shard = "1/1";
   double deviation_scale = 1.0;  // the benches as made, against the tolerances their file declares
+  bool side_camera_z = false;     // peg002: Z aligned again at the entrance in the side camera
 };
 
 struct MergeArgs {
@@ -203,6 +204,7 @@ void run_peg002_trials(const TrialsArgs& a) {
   options.um_per_px = a.um_per_px;
   options.calibration_target_model = default_asset_dir() / "models" / "chessboard.glb";
   options.procedure.save_frames = false;
+  options.procedure.side_camera_z = a.side_camera_z;
   if (a.same_bench) options.bench_seed = a.seed;
   options.check();
   assembly::MonteCarloOptions mc = monte_carlo_options(a, "peg002 trials");
@@ -234,6 +236,7 @@ void run_peg002_trials(const TrialsArgs& a) {
               {"bench_per_trial", !a.same_bench},
               {"deviation_scale", base.truth.deviation_scale},
               {"um_per_px", a.um_per_px},
+              {"side_camera_z", a.side_camera_z},
               {"definitions",
                {{"registration_error_px", "mean over the rod's and block's feature points of |calibrated projection of the "
                                           "registered pose - true projection of the true pose| (CCD-3, last registration)"},
@@ -292,6 +295,9 @@ void add_trials_command(CLI::App& app) {
                   "optics, stages, parts); the procedures keep the declared tolerances")
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
+  cmd->add_flag("--side-camera-z", args->side_camera_z,
+                "peg002: at the hole's entrance, align Z again in the side camera CCD-2 (the peg's and the rod's lit "
+                "silhouettes) and take the go/no-go's Z from it");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
 
   auto merge_args = std::make_shared<MergeArgs>();

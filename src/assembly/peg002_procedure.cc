@@ -1,5 +1,6 @@
 #include "assembly/peg002_procedure.h"
 
+#include "assembly/coaxial_offset.h"
 #include "assembly/confirmed_move.h"
 #include "assembly/virtual_calibration_pairs.h"
 
@@ -87,6 +88,8 @@ void Peg002Options::check() const {
   if (!(max_calibration_residual_px > 0)) throw Error("peg002: max_calibration_residual_px must be > 0");
   if (!(max_registration_error_px > 0)) throw Error("peg002: max_registration_error_px must be > 0");
   if (!(align_tolerance_mm > 0)) throw Error("peg002: align_tolerance_mm must be > 0");
+  if (!(rod_diameter_mm > hole_diameter_mm)) throw Error("peg002: rod_diameter_mm must exceed hole_diameter_mm");
+  if (!(side_search_px > 0)) throw Error("peg002: side_search_px must be > 0");
   if (max_align_cycles < 1) throw Error("peg002: max_align_cycles must be >= 1");
   if (!(hole_diameter_mm > peg_diameter_mm) || !(peg_diameter_mm > 0)) {
     throw Error("peg002: hole_diameter_mm must exceed peg_diameter_mm > 0");
@@ -344,7 +347,16 @@ void Peg002Procedure::do_step() {
         if (align(0)) phase_ = Phase::kAlignZ;
         break;
       case Phase::kAlignZ:
-        if (align(2)) phase_ = at_entrance_ || options_.entrance_gap_mm == 0 ? Phase::kGoNoGo : Phase::kToEntrance;
+        if (align(2)) {
+          if (!at_entrance_ && options_.entrance_gap_mm > 0) {
+            phase_ = Phase::kToEntrance;
+          } else {
+            phase_ = options_.side_camera_z ? Phase::kSideZ : Phase::kGoNoGo;
+          }
+        }
+        break;
+      case Phase::kSideZ:
+        if (align_z_in_side_camera()) phase_ = Phase::kGoNoGo;
         break;
       case Phase::kToEntrance:
         to_entrance();
@@ -764,13 +776,57 @@ void Peg002Procedure::to_entrance() {
   phase_ = Phase::kAlignX;
 }
 
+bool Peg002Procedure::align_z_in_side_camera() {
+  enter_stage("align Z in the side camera (CCD-2)");
+  const cv::Mat image = grab(options_.ccd2);
+  ++counts_.side_z;
+  const Scene scene = believed_scene();
+  const SceneModel& rod = scene.model(options_.rod);
+  CoaxialOffsetSearch search;
+  search.camera = scene.camera(options_.ccd2);
+  search.hole_centre = datum_point(rod, "hole_centre");
+  search.hole_axis = (rod.world_from_model.linear() * rod.model->datum("hole_axis").other).normalized();
+  search.rod_radius_mm = options_.rod_diameter_mm / 2;
+  search.peg_tip = tip_;
+  search.peg_axis = carrier_direction_[1].normalized();
+  search.peg_radius_mm = options_.peg_diameter_mm / 2;
+  search.across = Eigen::Vector3d::UnitZ();
+  search.side = 1;  // the lit top (the scene's lights come from above)
+  search.search_px = options_.side_search_px;
+  search.min_step = options_.min_peg_contrast / 3;
+  const CoaxialOffset o = measure_coaxial_offset(image, search);
+  if (!o.ok()) throw Error("missing features: " + o.failure);
+  const double e = -o.offset_mm;  // hole minus tip along Z
+  side_z_error_mm_ = e;
+  side_z_sigma_mm_ = o.sigma_mm;
+  log_estimate("Z in the side camera (" + options_.ccd2 + ")", {{"dz_um", 1000 * e}},
+               {{"offset_px", o.offset_px}, {"px_per_mm", o.px_per_mm}, {"sigma_um", 1000 * o.sigma_mm},
+                {"rod_axis_rms_px", o.rod.rms_px}, {"peg_axis_rms_px", o.peg.rms_px}, {"rod_edge_stations", o.rod_edge_points},
+                {"peg_edge_stations", o.peg_edge_points}, {"ccd3_dz_um", 1000 * (hole_ - tip_).z()}});
+  if (std::abs(e) < options_.align_tolerance_mm) return true;
+  if (counts_.side_z > options_.max_align_cycles) {
+    throw Error("Z alignment in " + options_.ccd2 + " did not converge below " + std::to_string(1000 * options_.align_tolerance_mm) +
+                " um within " + std::to_string(options_.max_align_cycles) + " cycles (last error " + std::to_string(1000 * e) + " um)");
+  }
+  // The assembly stage takes the rod (and the hole) to the tip, as in align Z.
+  move_axes({{object_z_axis_, bench_.motion().status(object_z_axis_).target - e / object_z_direction_.z()}},
+            "align Z in the side camera: hole onto the tip");
+  return false;
+}
+
 void Peg002Procedure::go_no_go() {
   enter_stage("go/no-go");
   // The Z alignment's last cycle measured after the last move: its estimates stand.
-  const Eigen::Vector3d e = hole_ - tip_;
-  const double remaining = std::hypot(e.x(), e.z());
+  // With the side camera, Z is its last measurement (taken after its last move).
+  Eigen::Vector3d e = hole_ - tip_;
   const double marker_var = std::pow(options_.marker_sigma_px * tip_mm_per_px_, 2);
-  const double sigma = std::sqrt(std::max(0.0, hole_covariance_(0, 0)) + std::max(0.0, hole_covariance_(2, 2)) + 2 * marker_var);
+  double z_var = std::max(0.0, hole_covariance_(2, 2)) + marker_var;
+  if (side_z_error_mm_) {
+    e.z() = *side_z_error_mm_;
+    z_var = side_z_sigma_mm_ * side_z_sigma_mm_;
+  }
+  const double remaining = std::hypot(e.x(), e.z());
+  const double sigma = std::sqrt(std::max(0.0, hole_covariance_(0, 0)) + marker_var + z_var);
   predicted_lateral_mm_ = remaining + options_.sigma_factor * sigma;
   const double clearance = 0.5 * (options_.hole_diameter_mm - options_.peg_diameter_mm);
   const bool go = *predicted_lateral_mm_ <= clearance;

@@ -127,6 +127,7 @@ struct Peg002Options {
   // at CCD-3's scale at the tip).
   double hole_diameter_mm = 0.100;
   double peg_diameter_mm = 0.080;
+  double rod_diameter_mm = 2.0;  // the mating rod's outside (its silhouettes in the side camera)
   double sigma_factor = 2.0;
   double marker_sigma_px = 0.25;
   // Insertion: how deep the peg's tip goes into the hole (the hole is 1.5 mm deep; the jaws end
@@ -137,6 +138,18 @@ struct Peg002Options {
   // parallel to the hole (0.1 deg drifts 3.4 um over the 1.9 mm from the approach position, and
   // contacts at the entrance came from that). 0: insert from the approach position.
   double entrance_gap_mm = 0.2;
+  // At the entrance, after CCD-3's X and Z alignment there, Z is aligned again in the side camera
+  // CCD-2 (assembly/coaxial_offset.h): the peg's lit top silhouette against the rod's, less their
+  // radii, measures Z without CCD-3's trade of depth against height (the rod's and the tip's Y are
+  // only assumed, and a Y error became a Z error of the same size: contacts up to 21 um off).
+  // The go/no-go then takes Z from that measurement. Off by default (CCD-3 alone, as paper 002
+  // does): on 24 benches as made it measured Z 9 um low on average, 1 to 18 um bench by bench
+  // (the peg's lit silhouette lies outside where it is), and inserted in 15 where CCD-3 alone
+  // inserts in 14 (docs/procedure-peg002.md).
+  bool side_camera_z = false;
+  // How far (px) across its prediction the side camera's rod and peg axes are searched (CCD-2 is
+  // uncalibrated: 0.1 deg of its mounting is 15 px at 100 mm).
+  double side_search_px = 60.0;
   // A move must end within (distance / speed) * time_factor + time_margin_s of bench time, with
   // the encoder within target_tolerance_steps steps of the target; otherwise the axis stalled.
   double move_time_factor = 1.5;
@@ -167,6 +180,7 @@ struct Peg002Counts {
   int align_x = 0, align_z = 0;
   int registrations = 0;  // CCD-3 frames registered
   int calibration_pairs = 0;
+  int side_z = 0;  // CCD-2 frames of the Z alignment in the side camera
 };
 
 class Peg002Procedure : public Procedure {
@@ -182,9 +196,12 @@ class Peg002Procedure : public Procedure {
   std::string name() const override { return "peg002"; }
   // Section II.B's stages as this procedure enters them.
   std::vector<std::string> checklist() const override {
-    return {"grip (eye-to-hand CCD-1, CCD-2)", "transport to the approach position", "intrinsics (Zhang)",
-            "virtual calibration (step-wise, eqs 9-12)", "align X", "align Z", "to the hole's entrance", "go/no-go",
-            "insert along Y"};
+    std::vector<std::string> stages = {"grip (eye-to-hand CCD-1, CCD-2)", "transport to the approach position",
+                                       "intrinsics (Zhang)", "virtual calibration (step-wise, eqs 9-12)", "align X", "align Z",
+                                       "to the hole's entrance"};
+    if (options_.side_camera_z) stages.push_back("align Z in the side camera (CCD-2)");
+    stages.insert(stages.end(), {"go/no-go", "insert along Y"});
+    return stages;
   }
 
   const Peg002Counts& counts() const { return counts_; }
@@ -210,7 +227,7 @@ class Peg002Procedure : public Procedure {
   void on_transition(const std::string& what) override { log_.transition(what); }
 
  private:
-  enum class Phase { kGrip, kTransport, kIntrinsics, kVirtualCalibration, kAlignX, kAlignZ, kToEntrance, kGoNoGo, kInsert, kDone };
+  enum class Phase { kGrip, kTransport, kIntrinsics, kVirtualCalibration, kAlignX, kAlignZ, kToEntrance, kSideZ, kGoNoGo, kInsert, kDone };
 
   // Stages.
   void grip();
@@ -219,6 +236,7 @@ class Peg002Procedure : public Procedure {
   void calibrate_virtual();
   bool align(int axis_index);  // 0: X, 2: Z; true when aligned
   void to_entrance();
+  bool align_z_in_side_camera();  // true when aligned
   void go_no_go();
   void insert();
 
@@ -280,6 +298,8 @@ class Peg002Procedure : public Procedure {
   Peg002Counts counts_;
   bool at_entrance_ = false;
   std::vector<Eigen::Vector3d> tips_in_ccd3_;  // the tip measured at the approach position, CCD-3's frame
+  std::optional<double> side_z_error_mm_;  // hole minus tip along Z, CCD-2's last measurement
+  double side_z_sigma_mm_ = 0.0;
   std::array<int, 2> pass_start_{0, 0};  // align X, align Z cycles before this pass (budget per pass)
 };
 

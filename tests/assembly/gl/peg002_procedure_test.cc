@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -114,6 +115,36 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
   int with_truth = 0;
   for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) with_truth += r->truth ? 1 : 0;
   EXPECT_GE(with_truth, 4);
+}
+
+// With side_camera_z, Z is aligned again at the entrance in CCD-2 from the peg's and the rod's lit
+// silhouettes; each of those estimates carries the truth. On 24 benches it read 1-18 um low
+// (docs/procedure-peg002.md): here it must at least run, converge and stay within that.
+TEST_F(Peg002OnTheBench, AlignsZInTheSideCameraAtTheEntrance) {
+  Peg002TrialOptions options = trial_options();
+  options.procedure.side_camera_z = true;
+  Peg002Outcome o;
+  {
+    Session session(folder_);
+    Peg002Trial trial(*base_, kSeed, options, context_.get(), &session);
+    o = trial.run();
+    print(o);
+    EXPECT_GE(o.counts.side_z, 1);
+    const auto checklist = trial.procedure()->checklist();
+    EXPECT_NE(std::find(checklist.begin(), checklist.end(), "align Z in the side camera (CCD-2)"), checklist.end());
+    EXPECT_TRUE(o.stage == "go/no-go" || o.stage == "insert along Y") << o.stage << ": " << o.reason;
+  }
+  const SessionLog log = read_session(folder_);
+  int side = 0;
+  for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) {
+    if (r->payload.value("what", "") != "Z in the side camera (CCD-2)") continue;
+    ++side;
+    ASSERT_TRUE(r->truth);
+    const double est = r->payload["errors"]["dz_um"].get<double>(), truth = (*r->truth)["errors"]["dz_um"].get<double>();
+    std::printf("[peg002] side camera: hole - tip along Z %.2f um, truth %.2f um\n", est, truth);
+    EXPECT_NEAR(est, truth, 20.0);
+  }
+  EXPECT_EQ(side, o.counts.side_z);
 }
 
 // CCD-3's pose prior is the mounting tolerance the bench file declares, also when the bench was

@@ -1,0 +1,62 @@
+#pragma once
+// How far a peg's axis lies from a hole's axis across one camera's view, from that camera's image
+// alone: paper 002's eye-to-hand cameras, CCD-1 from above (world X) and CCD-2 from the side
+// (world Z), with the peg's tip held just before the hole's entrance.
+//
+// The rod (the hole's cylinder) and the peg both run along the insertion direction and are seen
+// side by side, so the offset is the difference of two image lines: each axis is the midline of
+// its cylinder's two silhouettes (tracking::find_bright_rod_axis), which a symmetric defocus leaves
+// in place, and the camera's own mounting error moves both lines alike and cancels. That is what
+// eye-in-hand CCD-3 cannot give: its 45-degree view sees y + z of the hole, not z apart, so an error
+// in the rod's or the tip's assumed depth along Y becomes a Z error of the same size.
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "core/camera.h"
+#include "tracking/bright_rod_axis.h"
+
+namespace loupe::assembly {
+
+struct CoaxialOffsetSearch {
+  // As believed: a nominal pose is enough, the searches span its error.
+  Camera camera;
+  Eigen::Vector3d hole_centre{0, 0, 0};  // world, on the rod's end face
+  Eigen::Vector3d hole_axis{0, 1, 0};    // world, unit, from the face into the rod
+  double rod_radius_mm = 1.0;
+  Eigen::Vector3d peg_tip{0, 0, 0};      // world, predicted
+  Eigen::Vector3d peg_axis{0, 1, 0};     // world, unit, from the peg's back towards its tip
+  double peg_radius_mm = 0.04;
+  Eigen::Vector3d across{1, 0, 0};       // the world direction the offset is measured along
+  // The stretches of each cylinder used (mm along its axis): the rod behind its face, clear of the
+  // face's rim and of what it rests on; the peg's free stretch before its tip, clear of the jaws.
+  double rod_from_mm = 0.1, rod_to_mm = 0.9;
+  double peg_from_mm = 0.65, peg_to_mm = 0.1;
+  double search_px = 60.0;  // how far across its prediction each axis may lie
+  double min_step = 2.0;    // each silhouette's grey-level change over 2 px
+  // 0: each cylinder's position is its axis, the midline of its two silhouettes. +1 (-1): its
+  // silhouette on the +across (-across) side, less its radius. A camera that sees the cylinders
+  // lit from one side wants the lit side: the shaded side fades into the background in a ramp
+  // (paper 002's peg from the side, 6 px wide: its axis came out 0.6-1.9 px towards the light).
+  int side = 0;
+};
+
+struct CoaxialOffset {
+  // The peg's axis minus the hole's, along `across` (mm), where the rod's face cuts the rod's axis
+  // in the image; and the one-sigma of that from the two fits' scatter (at least 0.1 px per line).
+  // With side != 0 a shading ramp inside the silhouette moves the steepest fall outwards by about
+  // sigma_blur^2 x ramp slope / step, which no sigma covers: 0.4 px for a 6 px bar lit from above.
+  double offset_mm = 0.0;
+  double sigma_mm = 0.0;
+  double offset_px = 0.0, px_per_mm = 0.0;
+  tracking::RodAxis rod, peg;  // the axes (which locate the silhouettes where side != 0)
+  int rod_edge_points = 0, peg_edge_points = 0;  // side != 0: the stations on each silhouette's line
+  std::string failure;  // empty when measured
+  bool ok() const { return failure.empty(); }
+};
+
+// `grey`: CV_8UC1. Throws loupe::Error for a telecentric camera, directions that are not unit or
+// an `across` along the view (the camera cannot see it); a cylinder not found is a failure.
+CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSearch& search);
+
+}  // namespace loupe::assembly
