@@ -230,6 +230,13 @@ void run_peg002_trials(const TrialsArgs& a) {
   predicted.stats = {"p50", "p95", "max"};
   predicted.label = "predicted lateral error of the go/no-go (um)";
   so.fields.push_back(predicted);
+  if (a.side_camera_z) {
+    assembly::SummaryField side;
+    side.scalar = "side_z_error_um";
+    side.stats = {"min", "p50", "mean", "max"};
+    side.label = "side camera's Z (hole - tip) minus the truth at the last measurement (um)";
+    so.fields.push_back(side);
+  }
   so.min_success_rate = 1.0;
   so.extra = {{"seed", a.seed},
               {"bench", bench_file.string()},

@@ -799,6 +799,11 @@ bool Peg002Procedure::align_z_in_side_camera() {
   const double e = -o.offset_mm;  // hole minus tip along Z
   side_z_error_mm_ = e;
   side_z_sigma_mm_ = o.sigma_mm;
+  if (simulated_) {
+    const Scene truth = simulated_->world().true_scene();
+    const double true_e = (datum_point(truth.model(options_.rod), "hole_centre") - datum_point(truth.model(options_.peg), "tip")).z();
+    side_z_truth_error_mm_ = e - true_e;
+  }
   log_estimate("Z in the side camera (" + options_.ccd2 + ")", {{"dz_um", 1000 * e}},
                {{"offset_px", o.offset_px}, {"px_per_mm", o.px_per_mm}, {"sigma_um", 1000 * o.sigma_mm},
                 {"rod_axis_rms_px", o.rod.rms_px}, {"peg_axis_rms_px", o.peg.rms_px}, {"rod_edge_stations", o.rod_edge_points},

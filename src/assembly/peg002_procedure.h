@@ -217,6 +217,9 @@ class Peg002Procedure : public Procedure {
   const Eigen::Vector3d& tip_estimate() const { return tip_; }
   // The predicted lateral error of the go/no-go (mm); nullopt before it.
   const std::optional<double>& predicted_lateral_mm() const { return predicted_lateral_mm_; }
+  // side_camera_z, simulated bench only: the last CCD-2 measurement of hole minus tip along Z
+  // minus the truth at that moment (mm); nullopt before it.
+  const std::optional<double>& side_z_truth_error_mm() const { return side_z_truth_error_mm_; }
   const std::optional<calib::VirtualCalibrationResult>& virtual_calibration() const { return virtual_; }
   const std::optional<calib::IntrinsicsCalibration>& intrinsics_calibration() const { return zhang_; }
   double last_e_av_px() const { return last_e_av_px_; }
@@ -300,6 +303,7 @@ class Peg002Procedure : public Procedure {
   std::vector<Eigen::Vector3d> tips_in_ccd3_;  // the tip measured at the approach position, CCD-3's frame
   std::optional<double> side_z_error_mm_;  // hole minus tip along Z, CCD-2's last measurement
   double side_z_sigma_mm_ = 0.0;
+  std::optional<double> side_z_truth_error_mm_;
   std::array<int, 2> pass_start_{0, 0};  // align X, align Z cycles before this pass (budget per pass)
 };
 

@@ -61,6 +61,7 @@ nlohmann::json Peg002Outcome::to_json() const {
   j["intrinsics_fx_error_pct"] = opt(intrinsics_fx_error_pct);
   j["intrinsics_principal_point_error_px"] = opt(intrinsics_principal_point_error_px);
   j["intrinsics_flags"] = intrinsics_flags;
+  j["side_z_error_um"] = opt(side_z_error_um);
   j["steps"] = {{"align_x", counts.align_x}, {"align_z", counts.align_z}, {"registrations", counts.registrations},
                 {"calibration_pairs", counts.calibration_pairs}, {"procedure", procedure_steps}};
   j["bench_time_s"] = bench_time_s;
@@ -82,6 +83,7 @@ TrialRecord to_trial_record(const Peg002Outcome& o, int index) {
   if (o.intrinsics_principal_point_error_px) {
     r.scalars["intrinsics_principal_point_error_px"] = *o.intrinsics_principal_point_error_px;
   }
+  if (o.side_z_error_um) r.scalars["side_z_error_um"] = *o.side_z_error_um;
   r.scalars["align_x_steps"] = o.counts.align_x;
   r.scalars["align_z_steps"] = o.counts.align_z;
   r.scalars["procedure_steps"] = o.procedure_steps;
@@ -152,6 +154,7 @@ Peg002Outcome Peg002Trial::run() {
     o.after = procedure_->truth_now();
     o.registration_error_px = procedure_->registration_error_px();
     if (procedure_->predicted_lateral_mm()) o.predicted_lateral_um = 1000 * *procedure_->predicted_lateral_mm();
+    if (procedure_->side_z_truth_error_mm()) o.side_z_error_um = 1000 * *procedure_->side_z_truth_error_mm();
     if (procedure_->counts().registrations > 0) o.e_av_px = procedure_->last_e_av_px();
     if (procedure_->virtual_calibration()) o.calibration_residual_px = procedure_->virtual_calibration()->residual_px;
     if (const auto& zhang = procedure_->intrinsics_calibration()) {

@@ -63,6 +63,8 @@ struct Peg002Outcome {
   // CCD-3's Zhang intrinsics against the true camera: fx (%), the principal point (px), and the
   // solve's options after the wizard's advice ("fix_principal_point ...").
   std::optional<double> intrinsics_fx_error_pct, intrinsics_principal_point_error_px;
+  // side_camera_z: CCD-2's last Z (hole minus tip) against the truth (um).
+  std::optional<double> side_z_error_um;
   std::string intrinsics_flags;
   Peg002Counts counts;
   int procedure_steps = 0;
@@ -72,7 +74,7 @@ struct Peg002Outcome {
 
 // The record trial_statistics.h summarises: registration_error_px, lateral_error_um (the peg's
 // tip against the hole axis at insertion, true), predicted_lateral_um, align_x_steps,
-// align_z_steps, procedure_steps.
+// align_z_steps, procedure_steps; side_z_error_um where the side camera measured.
 TrialRecord to_trial_record(const Peg002Outcome& outcome, int index = 0);
 
 class Peg002Trial {
