@@ -46,7 +46,7 @@ struct TrialsArgs {
   bool same_bench = false;
   std::string shard = "1/1";
   double deviation_scale = 1.0;  // the benches as made, against the tolerances their file declares
-  bool side_camera_z = false;     // peg002: Z aligned again at the entrance in the side camera
+  bool ccd3_z_only = false;       // peg002: no Z alignment in the side camera at the entrance
 };
 
 struct MergeArgs {
@@ -204,7 +204,7 @@ void run_peg002_trials(const TrialsArgs& a) {
   options.um_per_px = a.um_per_px;
   options.calibration_target_model = default_asset_dir() / "models" / "chessboard.glb";
   options.procedure.save_frames = false;
-  options.procedure.side_camera_z = a.side_camera_z;
+  options.procedure.side_camera_z = !a.ccd3_z_only;
   if (a.same_bench) options.bench_seed = a.seed;
   options.check();
   assembly::MonteCarloOptions mc = monte_carlo_options(a, "peg002 trials");
@@ -230,7 +230,7 @@ void run_peg002_trials(const TrialsArgs& a) {
   predicted.stats = {"p50", "p95", "max"};
   predicted.label = "predicted lateral error of the go/no-go (um)";
   so.fields.push_back(predicted);
-  if (a.side_camera_z) {
+  if (!a.ccd3_z_only) {
     assembly::SummaryField side;
     side.scalar = "side_z_error_um";
     side.stats = {"min", "p50", "mean", "max"};
@@ -243,7 +243,7 @@ void run_peg002_trials(const TrialsArgs& a) {
               {"bench_per_trial", !a.same_bench},
               {"deviation_scale", base.truth.deviation_scale},
               {"um_per_px", a.um_per_px},
-              {"side_camera_z", a.side_camera_z},
+              {"side_camera_z", !a.ccd3_z_only},
               {"definitions",
                {{"registration_error_px", "mean over the rod's and block's feature points of |calibrated projection of the "
                                           "registered pose - true projection of the true pose| (CCD-3, last registration)"},
@@ -302,9 +302,9 @@ void add_trials_command(CLI::App& app) {
                   "optics, stages, parts); the procedures keep the declared tolerances")
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
-  cmd->add_flag("--side-camera-z", args->side_camera_z,
-                "peg002: at the hole's entrance, align Z again in the side camera CCD-2 (the peg's and the rod's lit "
-                "silhouettes) and take the go/no-go's Z from it");
+  cmd->add_flag("--ccd3-z-only", args->ccd3_z_only,
+                "peg002: Z from CCD-3 alone, as paper 002 does, without aligning it again at the hole's entrance in the "
+                "side camera CCD-2");
   cmd->add_flag("--quiet", args->quiet, "No progress bar");
 
   auto merge_args = std::make_shared<MergeArgs>();

@@ -2,13 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "core/error.h"
+#include "tracking/bright_rod_end.h"
+#include "tracking/shaded_edge_fit.h"
 
 namespace loupe::assembly {
 namespace {
+
+double median_of(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
 
 // One sigma of a fitted line's offset at a point `from_centre_px` along it from the middle of the
 // stretch it was fitted on (stations spread evenly over `length_px`): the scatter of the
@@ -19,26 +27,28 @@ double line_sigma_px(const tracking::RodAxis& a, double length_px, double from_c
   return a.rms_px * std::sqrt(1.0 / n + from_centre_px * from_centre_px / (n * spread));
 }
 
-// A cylinder's silhouette on one side of its measured axis: at stations every 2 px along the
-// axis, the steepest fall of brightness outwards within +-window_px of axis + side * radius_px (on
-// the image smoothed by 1 px), sub-pixel by a parabola fitted to the 9 samples (2 px) about it;
-// a line through the stations within 1 px of their median offset. Returns the line's signed
-// offset from the axis at `at` along `n` (px), or NaN when fewer than 8 stations agree.
-double silhouette_offset_px(const cv::Mat& grey, const Line2d& axis, const Eigen::Vector2d& from, const Eigen::Vector2d& to,
-                            const Eigen::Vector2d& n, double side, double radius_px, double window_px, double min_step,
-                            const Eigen::Vector2d& at, int& used) {
-  used = 0;
+// A cylinder's silhouette on one side of its measured axis, between the axis's points nearest
+// `from` and `to`: at stations every 2 px, the steepest fall of brightness outwards within
+// +-window_px of axis + side * radius_px (on the image smoothed by 1 px), then the edge fitted as a
+// blurred step with a ramp inside (tracking::fit_shaded_edge, inside_px of the profile within the
+// part and 3 px outside) with the blur `sigma`, or where that is <= 0 one fitted at every third
+// station and their median (returned in sigma). Returns the edge points within 1 px of the
+// stations' median offset from the axis (empty when fewer than 8).
+std::vector<Eigen::Vector2d> silhouette_points(const cv::Mat& grey, const Line2d& axis, const Eigen::Vector2d& from,
+                                               const Eigen::Vector2d& to, const Eigen::Vector2d& n, double side,
+                                               double radius_px, double window_px, double inside_px, double min_step,
+                                               double& sigma) {
   const Eigen::Vector2d a = axis.project(from), b = axis.project(to);
   const double length = (b - a).norm();
-  if (!(length > 4)) return std::nan("");
+  if (!(length > 4)) return {};
   const Eigen::Vector2d along = (b - a) / length, out = side * n;
-  const double reach = radius_px + window_px + 4;
+  const double reach = radius_px + window_px + 6;
   const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(std::floor(std::min(a.x(), b.x()) - reach)),
                                           static_cast<int>(std::floor(std::min(a.y(), b.y()) - reach))),
                                 cv::Point(static_cast<int>(std::ceil(std::max(a.x(), b.x()) + reach)),
                                           static_cast<int>(std::ceil(std::max(a.y(), b.y()) + reach)))) &
                        cv::Rect(0, 0, grey.cols, grey.rows);
-  if (box.area() == 0) return std::nan("");
+  if (box.area() == 0) return {};
   cv::Mat roi;
   grey(box).convertTo(roi, CV_32F);
   cv::GaussianBlur(roi, roi, cv::Size(0, 0), 1.0);
@@ -51,48 +61,54 @@ double silhouette_offset_px(const cv::Mat& grey, const Line2d& axis, const Eigen
     return (1 - fv) * ((1 - fu) * px(u, v) + fu * px(u + 1, v)) + fv * ((1 - fu) * px(u, v + 1) + fu * px(u + 1, v + 1));
   };
   constexpr double kStep = 0.25;
-  std::vector<Eigen::Vector2d> points;
-  std::vector<double> offsets;
+  // Each station's steepest fall outwards (its centre and offset), the start of its fit.
+  std::vector<Eigen::Vector2d> centres;
+  std::vector<double> steepest;
   for (double sk = 1.0; sk < length - 1.0; sk += 2.0) {
     const Eigen::Vector2d c = a + sk * along;
-    // The fall outwards over 2 px (8 samples), at each sample of the window.
-    std::vector<double> fall;
+    double best = -std::numeric_limits<double>::infinity(), best_t = 0;
     for (double t = radius_px - window_px; t <= radius_px + window_px + 1e-9; t += kStep) {
-      fall.push_back(g(c + (t - 1.0) * out) - g(c + (t + 1.0) * out));
+      const double fall = g(c + (t - 1.0) * out) - g(c + (t + 1.0) * out);
+      if (std::isfinite(fall) && fall > best) best = fall, best_t = t;
     }
-    std::size_t best = 0;
-    for (std::size_t i = 0; i < fall.size(); ++i) {
-      if (std::isfinite(fall[i]) && (!std::isfinite(fall[best]) || fall[i] > fall[best])) best = i;
-    }
-    if (!std::isfinite(fall[best]) || fall[best] < min_step || best < 4 || best + 4 >= fall.size()) continue;
-    // Least-squares parabola through the 9 samples about the peak.
-    double s0 = 0, s1 = 0, s2 = 0, sx2 = 0, sx4 = 0;
-    for (int x = -4; x <= 4; ++x) {
-      const double y = fall[best + x];
-      s0 += y, s1 += x * y, s2 += x * x * y, sx2 += x * x, sx4 += x * x * x * x;
-    }
-    const double b1 = s1 / sx2, c2 = (s2 - sx2 / 9.0 * s0) / (sx4 - sx2 * sx2 / 9.0);
-    const double shift = std::abs(c2) > 1e-12 ? std::clamp(-b1 / (2 * c2), -4.0, 4.0) : 0.0;
-    const double t = radius_px - window_px + kStep * (static_cast<double>(best) + shift);
-    points.push_back(c + t * out);
-    offsets.push_back(t);
+    if (!(best >= min_step)) continue;
+    centres.push_back(c);
+    steepest.push_back(best_t);
   }
-  if (offsets.size() < 8) return std::nan("");
-  std::vector<double> sorted = offsets;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-  const double median = sorted[sorted.size() / 2];
+  auto fit = [&](std::size_t i, double s) {
+    std::vector<double> ts, gs;
+    for (double t = steepest[i] - inside_px; t <= steepest[i] + 3.0 + 1e-9; t += kStep) {
+      ts.push_back(t);
+      gs.push_back(g(centres[i] + t * out));
+    }
+    return tracking::fit_shaded_edge(ts, gs, steepest[i], 1.0, s);
+  };
+  if (centres.size() < 8) return {};
+  if (!(sigma > 0)) {
+    std::vector<double> sigmas;
+    for (std::size_t i = 0; i < centres.size(); i += 3) {
+      const tracking::ShadedEdgeFit f = fit(i, 0.0);
+      if (f.ok && f.step > 0) sigmas.push_back(f.sigma);
+    }
+    if (sigmas.size() < 3) return {};
+    sigma = median_of(sigmas);
+  }
+  std::vector<Eigen::Vector2d> points;
+  std::vector<double> offsets;
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    const tracking::ShadedEdgeFit f = fit(i, sigma);
+    if (!f.ok || !(f.step > 0)) continue;
+    points.push_back(centres[i] + f.edge * out);
+    offsets.push_back(f.edge);
+  }
+  if (offsets.size() < 8) return {};
+  const double m = median_of(offsets);
   std::vector<Eigen::Vector2d> kept;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    if (std::abs(offsets[i] - median) <= 1.0) kept.push_back(points[i]);
+    if (std::abs(offsets[i] - m) <= 1.0) kept.push_back(points[i]);
   }
-  if (kept.size() < 8) return std::nan("");
-  used = static_cast<int>(kept.size());
-  const Line2d edge = Line2d::fit_total_least_squares(kept);
-  // The edge line's offset from the axis at `at`, along n.
-  const Eigen::Vector2d on_axis = axis.project(at);
-  const double cos_en = edge.normal().dot(n);
-  if (!(std::abs(cos_en) > 0.9)) return std::nan("");
-  return -edge.signed_distance(on_axis) / cos_en;
+  if (kept.size() < 8) return {};
+  return kept;
 }
 
 }  // namespace
@@ -156,21 +172,63 @@ CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSea
   }
   out.offset_px = -out.peg.axis.signed_distance(q) / cos_pr;
   if (s.side != 0) {
-    // Each cylinder's lit silhouette, less its radius, in place of its axis.
+    // Each cylinder's lit silhouette, less its radius, in place of its axis. The stretches are
+    // taken from where the rod's face and the peg's end are found along their axes (the
+    // prediction's error would move them onto what the rod rests on, or off the peg's end).
     const double side = s.side > 0 ? 1.0 : -1.0;
-    const double rod_r_px = 0.5 * out.rod.width_px, peg_r_px = 0.5 * out.peg.width_px;
-    const double rod_edge = silhouette_offset_px(grey, out.rod.axis, rod_a, rod_b, n, side, rod_r_px, 0.25 * rod_r_px + 3,
-                                                 s.min_step, q, out.rod_edge_points);
-    const Eigen::Vector2d q_peg = out.peg.axis.project(q);
-    const double peg_edge = silhouette_offset_px(grey, out.peg.axis, peg_a, peg_b, n, side, peg_r_px, 2.0, s.min_step, q_peg,
-                                                 out.peg_edge_points);
-    if (!std::isfinite(rod_edge) || !std::isfinite(peg_edge)) {
-      out.failure = std::string("the ") + (std::isfinite(rod_edge) ? "peg's" : "rod's") + " silhouette on the " +
-                    (side > 0 ? "+" : "-") + " side in " + cam.name + " was not found";
+    tracking::RodEndSearch end_search;
+    end_search.search_px = s.face_search_px;
+    end_search.min_step = s.min_step;
+    end_search.around = face;
+    const tracking::RodEnd rod_end = tracking::find_bright_rod_end(grey, out.rod.axis.flipped(), end_search);
+    end_search.search_px = s.peg_end_search_px;
+    end_search.around = cam.project(s.peg_tip);
+    const tracking::RodEnd peg_end = tracking::find_bright_rod_end(grey, out.peg.axis, end_search);
+    if (!rod_end.ok() || !peg_end.ok()) {
+      out.failure = std::string("the ") + (rod_end.ok() ? "peg's end" : "rod's face") + " in " + cam.name + ": " +
+                    (rod_end.ok() ? peg_end.failure : rod_end.failure);
       return out;
     }
-    const double rod_radius_px = s.rod_radius_mm * out.px_per_mm, peg_radius_px = s.peg_radius_mm * out.px_per_mm;
-    out.offset_px += (peg_edge - side * peg_radius_px) - (rod_edge - side * rod_radius_px);
+    out.rod_face_px = rod_end.end_px;
+    out.peg_end_px = peg_end.end_px;
+    const double k = out.px_per_mm;
+    const Eigen::Vector2d rod_in = out.rod.axis.direction(), peg_back = -out.peg.axis.direction();
+    const double rod_r_px = 0.5 * out.rod.width_px, peg_r_px = 0.5 * out.peg.width_px;
+    // The blur from the rod's long, evenly shaded silhouette; the peg's (at the same depth) fitted with it.
+    double sigma = 0.0;
+    const std::vector<Eigen::Vector2d> rod_pts =
+        silhouette_points(grey, out.rod.axis, rod_end.end_px + s.rod_from_mm * k * rod_in, rod_end.end_px + s.rod_to_mm * k * rod_in,
+                          n, side, rod_r_px, 0.25 * rod_r_px + 3, 4.0, s.min_step, sigma);
+    out.edge_sigma_px = sigma;
+    const std::vector<Eigen::Vector2d> peg_pts =
+        rod_pts.empty() ? std::vector<Eigen::Vector2d>{}
+                        : silhouette_points(grey, out.peg.axis, peg_end.end_px + s.peg_to_mm * k * peg_back,
+                                            peg_end.end_px + s.peg_from_mm * k * peg_back, n, side, peg_r_px, 2.0,
+                                            std::min(2.5, 2 * peg_r_px - 3 * sigma), s.min_step, sigma);
+    out.rod_edge_points = static_cast<int>(rod_pts.size());
+    out.peg_edge_points = static_cast<int>(peg_pts.size());
+    if (rod_pts.empty() || peg_pts.empty()) {
+      out.failure = std::string("the ") + (rod_pts.empty() ? "rod's" : "peg's") + " silhouette on the " + (side > 0 ? "+" : "-") +
+                    " side in " + cam.name + " was not found";
+      return out;
+    }
+    // The peg's silhouette against the rod's, extended: their heights differ by the offset plus
+    // the radii's difference.
+    const Line2d rod_edge = Line2d::fit_total_least_squares(rod_pts);
+    const double cos_en = rod_edge.normal().dot(n);
+    if (!(std::abs(cos_en) > 0.9)) {
+      out.failure = "the rod's silhouette in " + cam.name + " is not along its axis";
+      return out;
+    }
+    std::vector<double> heights;
+    for (const auto& p : peg_pts) heights.push_back(rod_edge.signed_distance(p) / cos_en);
+    const double m = median_of(heights);
+    double sum = 0;
+    int used = 0;
+    for (double h : heights) {
+      if (std::abs(h - m) <= 1.0) sum += h, ++used;
+    }
+    out.offset_px = sum / used - side * (s.peg_radius_mm - s.rod_radius_mm) * k;
   }
   out.offset_mm = out.offset_px / out.px_per_mm;
   const double rod_sigma = line_sigma_px(out.rod, (rod_b - rod_a).norm(), (q - 0.5 * (rod_a + rod_b)).norm());

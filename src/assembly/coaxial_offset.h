@@ -33,6 +33,9 @@ struct CoaxialOffsetSearch {
   double rod_from_mm = 0.1, rod_to_mm = 0.9;
   double peg_from_mm = 0.65, peg_to_mm = 0.1;
   double search_px = 60.0;  // how far across its prediction each axis may lie
+  // side != 0: how far along its axis from the prediction the rod's face and the peg's end are
+  // searched (the peg's no farther than its free stretch: the jaws behind it end in a fall too).
+  double face_search_px = 60.0, peg_end_search_px = 35.0;
   double min_step = 2.0;    // each silhouette's grey-level change over 2 px
   // 0: each cylinder's position is its axis, the midline of its two silhouettes. +1 (-1): its
   // silhouette on the +across (-across) side, less its radius. A camera that sees the cylinders
@@ -50,7 +53,9 @@ struct CoaxialOffset {
   double sigma_mm = 0.0;
   double offset_px = 0.0, px_per_mm = 0.0;
   tracking::RodAxis rod, peg;  // the axes (which locate the silhouettes where side != 0)
-  int rod_edge_points = 0, peg_edge_points = 0;  // side != 0: the stations on each silhouette's line
+  int rod_edge_points = 0, peg_edge_points = 0;  // side != 0: the stations on each silhouette
+  double edge_sigma_px = 0.0;  // side != 0: the blur fitted on the rod's silhouette
+  Eigen::Vector2d rod_face_px{0, 0}, peg_end_px{0, 0};  // side != 0: where they were found
   std::string failure;  // empty when measured
   bool ok() const { return failure.empty(); }
 };

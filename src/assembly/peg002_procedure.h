@@ -18,6 +18,8 @@
 //       move, grab, register, measure again until the error is below the tolerance;
 //     to the hole's entrance (entrance_gap_mm before it, along Y), then align X and Z again
 //       there, with the tip held where the approach frames put it in CCD-3's frame;
+//     align Z in the side camera CCD-2 (side_camera_z): the peg's lit silhouette against the
+//       rod's, which CCD-3's 45-degree view cannot tell from a depth error;
 //     go/no-go: the predicted lateral error (the remaining estimated error plus k sigma of the
 //       registration and the tip) against the radial clearance (paper: 20 um on the diameter);
 //     insert along Y (the carrier's Y axis).
@@ -139,14 +141,13 @@ struct Peg002Options {
   // contacts at the entrance came from that). 0: insert from the approach position.
   double entrance_gap_mm = 0.2;
   // At the entrance, after CCD-3's X and Z alignment there, Z is aligned again in the side camera
-  // CCD-2 (assembly/coaxial_offset.h): the peg's lit top silhouette against the rod's, less their
-  // radii, measures Z without CCD-3's trade of depth against height (the rod's and the tip's Y are
-  // only assumed, and a Y error became a Z error of the same size: contacts up to 21 um off).
-  // The go/no-go then takes Z from that measurement. Off by default (CCD-3 alone, as paper 002
-  // does): on 24 benches as made it measured Z 9 um low on average, 1 to 18 um bench by bench
-  // (the peg's lit silhouette lies outside where it is), and inserted in 15 where CCD-3 alone
-  // inserts in 14 (docs/procedure-peg002.md).
-  bool side_camera_z = false;
+  // CCD-2 (assembly/coaxial_offset.h): the peg's lit top silhouette against the rod's, each fitted
+  // as a blurred step with a ramp inside, less their radii. CCD-3 alone trades depth against
+  // height (the rod's and the tip's Y are only assumed, and a Y error became a Z error of the same
+  // size: contacts up to 21 um off). The go/no-go then takes Z from that measurement. On 36
+  // benches as made: inserted 31 where CCD-3 alone inserted 22 (docs/procedure-peg002.md). Off:
+  // CCD-3 alone, as paper 002 does.
+  bool side_camera_z = true;
   // How far (px) across its prediction the side camera's rod and peg axes are searched (CCD-2 is
   // uncalibrated: 0.1 deg of its mounting is 15 px at 100 mm).
   double side_search_px = 60.0;

@@ -36,25 +36,30 @@ struct Bar {
   double top, bottom;   // grey levels at the top and bottom silhouettes (a linear ramp between)
 };
 
-// The rod (its face at y = 0) and the peg (its tip at y = -0.2) side by side, rendered at 4x4
-// samples per pixel, averaged, blurred by 1 px and quantised to 8 bits.
+// The rod (its face at y = 0) and the peg (its tip at y = -0.2) side by side, each pixel the exact
+// area mean of the bars over it (edges anywhere in a pixel), blurred by 1 px and quantised to 8 bits.
 cv::Mat side_view(const Camera& cam, const std::vector<Bar>& bars) {
-  constexpr int kSub = 4;
   const PinholeIntrinsics& k = cam.pinhole();
-  cv::Mat fine(cam.height * kSub, cam.width * kSub, CV_32F, cv::Scalar(10.0));
-  for (int v = 0; v < fine.rows; ++v) {
-    const double z = -((v + 0.5) / kSub - k.cy) * 100.0 / k.fy;
-    for (int u = 0; u < fine.cols; ++u) {
-      const double y = ((u + 0.5) / kSub - k.cx) * 100.0 / k.fx;
-      for (const Bar& b : bars) {
-        if (y < b.y_from || y > b.y_to || std::abs(z - b.z) > b.radius) continue;
-        const double t = (z - b.z + b.radius) / (2 * b.radius);  // 0 at the bottom, 1 at the top
-        fine.at<float>(v, u) = static_cast<float>(b.bottom + t * (b.top - b.bottom));
+  cv::Mat image(cam.height, cam.width, CV_32F, cv::Scalar(10.0));
+  auto overlap = [](double lo, double hi, double a, double b) { return std::max(0.0, std::min(hi, b) - std::max(lo, a)); };
+  for (const Bar& bar : bars) {
+    // The bar's extent in pixels: u from Y, v from Z (v grows downwards); pixel i spans [i - 0.5, i + 0.5].
+    const double u0 = k.cx + bar.y_from * k.fx / 100.0, u1 = k.cx + bar.y_to * k.fx / 100.0;
+    const double v_top = k.cy - (bar.z + bar.radius) * k.fy / 100.0, v_bottom = k.cy - (bar.z - bar.radius) * k.fy / 100.0;
+    for (int v = std::max(0, static_cast<int>(v_top) - 1); v <= std::min(cam.height - 1, static_cast<int>(v_bottom) + 1); ++v) {
+      const double lo = std::max(v - 0.5, v_top), hi = std::min(v + 0.5, v_bottom);
+      const double cv_ = overlap(v - 0.5, v + 0.5, v_top, v_bottom);
+      if (cv_ <= 0) continue;
+      // The linear ramp's mean over the covered part of the row (top at v_top, bottom at v_bottom).
+      const double mid = 0.5 * (lo + hi), t = (v_bottom - mid) / (v_bottom - v_top);
+      const double shade = bar.bottom + t * (bar.top - bar.bottom);
+      for (int u = std::max(0, static_cast<int>(u0) - 1); u <= std::min(cam.width - 1, static_cast<int>(u1) + 1); ++u) {
+        const double cover = cv_ * overlap(u - 0.5, u + 0.5, u0, u1);
+        float& px = image.at<float>(v, u);
+        px = static_cast<float>((1 - cover) * px + cover * shade);
       }
     }
   }
-  cv::Mat image;
-  cv::resize(fine, image, cv::Size(cam.width, cam.height), 0, 0, cv::INTER_AREA);
   cv::GaussianBlur(image, image, cv::Size(0, 0), 1.0);
   image.convertTo(image, CV_8U);
   return image;
@@ -77,15 +82,14 @@ TEST(CoaxialOffset, MeasuresThePegsHeightAboveTheHoleAxisInASideView) {
   const Camera cam = side_camera();
   for (double dz_um : {-14.0, -3.0, 0.0, 5.0, 11.0}) {
     const double dz = dz_um / 1000;
-    // Evenly lit: the midlines and the top silhouettes both give the offset, the top ones to the
-    // 0.1-0.2 px their sub-pixel edges move by with where the edge falls in its pixel.
+    // Evenly lit: the midlines and the top silhouettes both give the offset.
     const cv::Mat image = side_view(cam, {{0.0, 3.0, 0.0, 1.0, 120, 120}, {-1.0, -0.2, dz, 0.04, 90, 90}});
     for (int side : {0, 1}) {
       CoaxialOffsetSearch s = search_for(cam);
       s.side = side;
       const CoaxialOffset o = measure_coaxial_offset(image, s);
       ASSERT_TRUE(o.ok()) << o.failure;
-      EXPECT_NEAR(1000 * o.offset_mm, dz_um, side == 0 ? 1.0 : 2.5) << "side " << side;
+      EXPECT_NEAR(1000 * o.offset_mm, dz_um, 1.2) << "side " << side;
       EXPECT_NEAR(o.px_per_mm, 1000.0 / 12.0, 0.1);
       EXPECT_GE(o.sigma_mm, 0.1 * std::sqrt(2.0) / o.px_per_mm - 1e-12);  // the floor of 0.1 px per line
       EXPECT_LT(o.sigma_mm, 0.003);
@@ -102,11 +106,13 @@ TEST(CoaxialOffset, TheLitSilhouetteHoldsWhereTheShadedSideFadesIntoTheBackgroun
   s.side = 1;
   const CoaxialOffset o = measure_coaxial_offset(image, s);
   ASSERT_TRUE(o.ok()) << o.failure;
-  // The midline follows the fading shaded side (14 um off here); the lit silhouettes keep within
-  // the ramp's pull on the steepest fall (the header's sigma^2 x slope / step, about 0.4 px).
+  // The midline follows the fading shaded side (14 um off here); the lit silhouettes, fitted as
+  // blurred steps with a ramp inside, do not (their steepest fall lies 0.4 px outside).
   ASSERT_TRUE(mid.ok()) << mid.failure;
   EXPECT_GT(std::abs(1000 * mid.offset_mm - 6.0), 10.0);
-  EXPECT_NEAR(1000 * o.offset_mm, 6.0, 6.0);
+  EXPECT_NEAR(1000 * o.offset_mm, 6.0, 1.5);
+  // The blur fitted on the rod's edge: 1 px of blur, the pixel's width, and the 1 px smoothing.
+  EXPECT_NEAR(o.edge_sigma_px, std::sqrt(1.0 + 1.0 / 12 + 1.0), 0.15);
 }
 
 TEST(CoaxialOffset, SaysWhatIsMissingAndRefusesBadDirections) {

@@ -106,35 +106,13 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
   }
   const SessionLog log = read_session(folder_);
   const std::string stages = text_of(log, record_kind::kStage);
-  for (const char* s : {"grip", "transport", "intrinsics", "virtual calibration", "align X", "align Z", "to the hole's entrance", "go/no-go",
-                        "insert"}) {
+  for (const char* s : {"grip", "transport", "intrinsics", "virtual calibration", "align X", "align Z", "to the hole's entrance",
+                        "align Z in the side camera (CCD-2)", "go/no-go", "insert"}) {
     EXPECT_NE(stages.find(s), std::string::npos) << s;
   }
-  EXPECT_EQ(log.of_kind(record_kind::kResult, "peg002").size(), 1u);
-  // Every estimate of phase 3 carries the truth beside it.
-  int with_truth = 0;
-  for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) with_truth += r->truth ? 1 : 0;
-  EXPECT_GE(with_truth, 4);
-}
-
-// With side_camera_z, Z is aligned again at the entrance in CCD-2 from the peg's and the rod's lit
-// silhouettes; each of those estimates carries the truth. On 24 benches it read 1-18 um low
-// (docs/procedure-peg002.md): here it must at least run, converge and stay within that.
-TEST_F(Peg002OnTheBench, AlignsZInTheSideCameraAtTheEntrance) {
-  Peg002TrialOptions options = trial_options();
-  options.procedure.side_camera_z = true;
-  Peg002Outcome o;
-  {
-    Session session(folder_);
-    Peg002Trial trial(*base_, kSeed, options, context_.get(), &session);
-    o = trial.run();
-    print(o);
-    EXPECT_GE(o.counts.side_z, 1);
-    const auto checklist = trial.procedure()->checklist();
-    EXPECT_NE(std::find(checklist.begin(), checklist.end(), "align Z in the side camera (CCD-2)"), checklist.end());
-    EXPECT_TRUE(o.stage == "go/no-go" || o.stage == "insert along Y") << o.stage << ": " << o.reason;
-  }
-  const SessionLog log = read_session(folder_);
+  // Z aligned again at the entrance in CCD-2 from the peg's and the rod's lit silhouettes; each of
+  // those estimates carries the truth. On 36 benches the last one was within -8.3 to +9.9 um of
+  // it (docs/procedure-peg002.md).
   int side = 0;
   for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) {
     if (r->payload.value("what", "") != "Z in the side camera (CCD-2)") continue;
@@ -142,9 +120,15 @@ TEST_F(Peg002OnTheBench, AlignsZInTheSideCameraAtTheEntrance) {
     ASSERT_TRUE(r->truth);
     const double est = r->payload["errors"]["dz_um"].get<double>(), truth = (*r->truth)["errors"]["dz_um"].get<double>();
     std::printf("[peg002] side camera: hole - tip along Z %.2f um, truth %.2f um\n", est, truth);
-    EXPECT_NEAR(est, truth, 20.0);
+    EXPECT_NEAR(est, truth, 10.0);
   }
+  EXPECT_GE(side, 1);
   EXPECT_EQ(side, o.counts.side_z);
+  EXPECT_EQ(log.of_kind(record_kind::kResult, "peg002").size(), 1u);
+  // Every estimate of phase 3 carries the truth beside it.
+  int with_truth = 0;
+  for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) with_truth += r->truth ? 1 : 0;
+  EXPECT_GE(with_truth, 4);
 }
 
 // CCD-3's pose prior is the mounting tolerance the bench file declares, also when the bench was
