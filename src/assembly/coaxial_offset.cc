@@ -13,6 +13,9 @@
 namespace loupe::assembly {
 namespace {
 
+// The least one sigma per cylinder (px): see CoaxialOffset::sigma_mm.
+constexpr double kFloorPx = 0.1;
+
 double median_of(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
   return v[v.size() / 2];
@@ -223,19 +226,34 @@ CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSea
     std::vector<double> heights;
     for (const auto& p : peg_pts) heights.push_back(rod_edge.signed_distance(p) / cos_en);
     const double m = median_of(heights);
-    double sum = 0;
+    double sum = 0, sum2 = 0;
     int used = 0;
-    for (double h : heights) {
-      if (std::abs(h - m) <= 1.0) sum += h, ++used;
+    Eigen::Vector2d peg_centre(0, 0);
+    for (std::size_t i = 0; i < heights.size(); ++i) {
+      if (std::abs(heights[i] - m) > 1.0) continue;
+      sum += heights[i], sum2 += heights[i] * heights[i], ++used;
+      peg_centre += peg_pts[i];
     }
-    out.offset_px = sum / used - side * (s.peg_radius_mm - s.rod_radius_mm) * k;
+    const double mean = sum / used;
+    out.offset_px = mean - side * (s.peg_radius_mm - s.rod_radius_mm) * k;
+    out.offset_mm = out.offset_px / k;
+    // The rod's line at the peg: its points' scatter grown by the lever from their centre; the
+    // peg's heights' mean.
+    Eigen::Vector2d rod_centre(0, 0);
+    double rod_ss = 0;
+    for (const auto& p : rod_pts) rod_centre += p, rod_ss += std::pow(rod_edge.signed_distance(p), 2);
+    rod_centre /= static_cast<double>(rod_pts.size());
+    const double nr = static_cast<double>(rod_pts.size());
+    const double rod_length = (rod_pts.front() - rod_pts.back()).norm();
+    const double lever = (peg_centre / used - rod_centre).dot(rod_edge.direction());
+    const double rod_sigma = std::sqrt(rod_ss / nr) * std::sqrt(1.0 / nr + lever * lever / (nr * std::max(rod_length * rod_length / 12.0, 1.0)));
+    const double peg_sigma = std::sqrt(std::max(0.0, sum2 / used - mean * mean) / used);
+    out.sigma_mm = std::hypot(std::max(rod_sigma, kFloorPx), std::max(peg_sigma, kFloorPx)) / k;
+    return out;
   }
   out.offset_mm = out.offset_px / out.px_per_mm;
   const double rod_sigma = line_sigma_px(out.rod, (rod_b - rod_a).norm(), (q - 0.5 * (rod_a + rod_b)).norm());
   const double peg_sigma = line_sigma_px(out.peg, (peg_b - peg_a).norm(), (q - 0.5 * (peg_a + peg_b)).norm());
-  // At least 0.1 px per line: the sub-pixel edges move by up to that with where an edge falls in
-  // its pixel (measured on rendered bars, coaxial_offset_test), which no scatter shows.
-  constexpr double kFloorPx = 0.1;
   out.sigma_mm = std::hypot(std::max(rod_sigma, kFloorPx), std::max(peg_sigma, kFloorPx)) / out.px_per_mm;
   return out;
 }

@@ -4,11 +4,21 @@
 // (world Z), with the peg's tip held just before the hole's entrance.
 //
 // The rod (the hole's cylinder) and the peg both run along the insertion direction and are seen
-// side by side, so the offset is the difference of two image lines: each axis is the midline of
-// its cylinder's two silhouettes (tracking::find_bright_rod_axis), which a symmetric defocus leaves
-// in place, and the camera's own mounting error moves both lines alike and cancels. That is what
-// eye-in-hand CCD-3 cannot give: its 45-degree view sees y + z of the hole, not z apart, so an error
-// in the rod's or the tip's assumed depth along Y becomes a Z error of the same size.
+// side by side, so the offset is a difference of image positions a few hundred pixels apart, and
+// the camera's own mounting error moves both alike and cancels. That is what eye-in-hand CCD-3
+// cannot give: its 45-degree view sees y + z of the hole, not z apart, so an error in the rod's or
+// the tip's assumed depth along Y becomes a Z error of the same size.
+//
+// Each cylinder is first located by its axis, the midline of its two silhouettes
+// (tracking::find_bright_rod_axis). With `side` 0 the axes are the answer; that suits cylinders lit
+// evenly about the view (CCD-1 under its ring light). Lit from one side (CCD-2: the scene's lights
+// come from above) the shaded silhouette fades into the background and a thin peg's midline moves
+// towards the light (0.6-1.9 px measured); with `side` the lit silhouettes are used instead:
+// the rod's face and the peg's end are found along the axes (tracking::find_bright_rod_end), over
+// a stretch behind each every station's profile across the lit silhouette is fitted as a blurred
+// step with a ramp inside (tracking::fit_shaded_edge; the blur fitted on the rod, whose long
+// silhouette is evenly shaded, and used for the peg at the same depth), and the peg's silhouette
+// points are measured against the rod's silhouette line, less the radii's difference.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 #include <string>
@@ -37,18 +47,16 @@ struct CoaxialOffsetSearch {
   // searched (the peg's no farther than its free stretch: the jaws behind it end in a fall too).
   double face_search_px = 60.0, peg_end_search_px = 35.0;
   double min_step = 2.0;    // each silhouette's grey-level change over 2 px
-  // 0: each cylinder's position is its axis, the midline of its two silhouettes. +1 (-1): its
-  // silhouette on the +across (-across) side, less its radius. A camera that sees the cylinders
-  // lit from one side wants the lit side: the shaded side fades into the background in a ramp
-  // (paper 002's peg from the side, 6 px wide: its axis came out 0.6-1.9 px towards the light).
+  // 0: the axes. +1 (-1): the silhouettes on the +across (-across) side (see above).
   int side = 0;
 };
 
 struct CoaxialOffset {
-  // The peg's axis minus the hole's, along `across` (mm), where the rod's face cuts the rod's axis
-  // in the image; and the one-sigma of that from the two fits' scatter (at least 0.1 px per line).
-  // With side != 0 a shading ramp inside the silhouette moves the steepest fall outwards by about
-  // sigma_blur^2 x ramp slope / step, which no sigma covers: 0.4 px for a 6 px bar lit from above.
+  // The peg's axis minus the hole's, along `across` (mm): with side 0 where the rod's face cuts
+  // the rod's axis in the image, else at the peg's silhouette stations. And its one sigma from the
+  // scatter of the fits (the axes', or the silhouettes' with the lever of extending the rod's to
+  // the peg), at least 0.1 px for each cylinder: the fitted edges of rendered bars are off by up
+  // to 0.07 px with where an edge falls in its pixel (coaxial_offset_test), which no scatter shows.
   double offset_mm = 0.0;
   double sigma_mm = 0.0;
   double offset_px = 0.0, px_per_mm = 0.0;

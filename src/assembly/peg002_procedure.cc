@@ -90,6 +90,7 @@ void Peg002Options::check() const {
   if (!(align_tolerance_mm > 0)) throw Error("peg002: align_tolerance_mm must be > 0");
   if (!(rod_diameter_mm > hole_diameter_mm)) throw Error("peg002: rod_diameter_mm must exceed hole_diameter_mm");
   if (!(side_search_px > 0)) throw Error("peg002: side_search_px must be > 0");
+  if (side_frames < 1 || side_frames > 20) throw Error("peg002: side_frames must be in [1, 20]");
   if (max_align_cycles < 1) throw Error("peg002: max_align_cycles must be >= 1");
   if (!(hole_diameter_mm > peg_diameter_mm) || !(peg_diameter_mm > 0)) {
     throw Error("peg002: hole_diameter_mm must exceed peg_diameter_mm > 0");
@@ -778,7 +779,6 @@ void Peg002Procedure::to_entrance() {
 
 bool Peg002Procedure::align_z_in_side_camera() {
   enter_stage("align Z in the side camera (CCD-2)");
-  const cv::Mat image = grab(options_.ccd2);
   ++counts_.side_z;
   const Scene scene = believed_scene();
   const SceneModel& rod = scene.model(options_.rod);
@@ -794,18 +794,40 @@ bool Peg002Procedure::align_z_in_side_camera() {
   search.side = 1;  // the lit top (the scene's lights come from above)
   search.search_px = options_.side_search_px;
   search.min_step = options_.min_peg_contrast / 3;
-  const CoaxialOffset o = measure_coaxial_offset(image, search);
-  if (!o.ok()) throw Error("missing features: " + o.failure);
-  const double e = -o.offset_mm;  // hole minus tip along Z
+  // Several frames of the still bench: their median, and their spread in the sigma (a frame's
+  // noise moved the estimate by up to 4 um on some benches, more than the fits' scatter says).
+  std::vector<double> offsets, sigmas;
+  CoaxialOffset o;
+  for (int f = 0; f < options_.side_frames; ++f) {
+    o = measure_coaxial_offset(grab(options_.ccd2), search);
+    if (!o.ok()) throw Error("missing features: " + o.failure);
+    offsets.push_back(o.offset_mm);
+    sigmas.push_back(o.sigma_mm);
+  }
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  double spread = 0;
+  if (offsets.size() > 1) {
+    double mean = 0;
+    for (double v : offsets) mean += v / static_cast<double>(offsets.size());
+    for (double v : offsets) spread += (v - mean) * (v - mean) / static_cast<double>(offsets.size() - 1);
+    spread = std::sqrt(spread);
+  }
+  const double e = -median(offsets);  // hole minus tip along Z
   side_z_error_mm_ = e;
-  side_z_sigma_mm_ = o.sigma_mm;
+  side_z_sigma_mm_ = std::hypot(median(sigmas), spread);
   if (simulated_) {
     const Scene truth = simulated_->world().true_scene();
     const double true_e = (datum_point(truth.model(options_.rod), "hole_centre") - datum_point(truth.model(options_.peg), "tip")).z();
     side_z_truth_error_mm_ = e - true_e;
   }
+  nlohmann::json frames_um = nlohmann::json::array();
+  for (double v : offsets) frames_um.push_back(-1000 * v);
   log_estimate("Z in the side camera (" + options_.ccd2 + ")", {{"dz_um", 1000 * e}},
-               {{"offset_px", o.offset_px}, {"px_per_mm", o.px_per_mm}, {"sigma_um", 1000 * o.sigma_mm},
+               {{"frames_dz_um", frames_um}, {"px_per_mm", o.px_per_mm}, {"sigma_um", 1000 * side_z_sigma_mm_},
+                {"edge_blur_px", o.edge_sigma_px},
                 {"rod_axis_rms_px", o.rod.rms_px}, {"peg_axis_rms_px", o.peg.rms_px}, {"rod_edge_stations", o.rod_edge_points},
                 {"peg_edge_stations", o.peg_edge_points}, {"ccd3_dz_um", 1000 * (hole_ - tip_).z()}});
   if (std::abs(e) < options_.align_tolerance_mm) return true;

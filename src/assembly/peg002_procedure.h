@@ -145,12 +145,14 @@ struct Peg002Options {
   // as a blurred step with a ramp inside, less their radii. CCD-3 alone trades depth against
   // height (the rod's and the tip's Y are only assumed, and a Y error became a Z error of the same
   // size: contacts up to 21 um off). The go/no-go then takes Z from that measurement. On 36
-  // benches as made: inserted 31 where CCD-3 alone inserted 22 (docs/procedure-peg002.md). Off:
+  // benches as made: inserted 33 where CCD-3 alone inserted 22 (docs/procedure-peg002.md). Off:
   // CCD-3 alone, as paper 002 does.
   bool side_camera_z = true;
   // How far (px) across its prediction the side camera's rod and peg axes are searched (CCD-2 is
   // uncalibrated: 0.1 deg of its mounting is 15 px at 100 mm).
   double side_search_px = 60.0;
+  // CCD-2 frames per measurement: their median is the estimate, their spread part of its sigma.
+  int side_frames = 3;
   // A move must end within (distance / speed) * time_factor + time_margin_s of bench time, with
   // the encoder within target_tolerance_steps steps of the target; otherwise the axis stalled.
   double move_time_factor = 1.5;

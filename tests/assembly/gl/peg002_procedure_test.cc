@@ -111,8 +111,8 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
     EXPECT_NE(stages.find(s), std::string::npos) << s;
   }
   // Z aligned again at the entrance in CCD-2 from the peg's and the rod's lit silhouettes; each of
-  // those estimates carries the truth. On 36 benches the last one was within -8.3 to +9.9 um of
-  // it (docs/procedure-peg002.md).
+  // those estimates carries the truth. On 36 benches the last one was within -8.2 to +8.6 um of
+  // it where the procedure got to the go/no-go (docs/procedure-peg002.md).
   int side = 0;
   for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) {
     if (r->payload.value("what", "") != "Z in the side camera (CCD-2)") continue;
@@ -228,6 +228,12 @@ TEST_F(Peg002OnTheBench, RefusesBadOptionsAndBenches) {
   o = {};
   o.hole_diameter_mm = 0.07;
   refused(*base_, o, "hole_diameter_mm");
+  o = {};
+  o.side_frames = 0;
+  refused(*base_, o, "side_frames");
+  o = {};
+  o.rod_diameter_mm = 0.05;
+  refused(*base_, o, "rod_diameter_mm");
   o = {};
   o.approach_mm["az"] = 0.0;
   refused(*base_, o, "not an axis of the carrier");
