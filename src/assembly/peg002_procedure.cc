@@ -794,8 +794,8 @@ bool Peg002Procedure::align_z_in_side_camera() {
   search.side = 1;  // the lit top (the scene's lights come from above)
   search.search_px = options_.side_search_px;
   search.min_step = options_.min_peg_contrast / 3;
-  // Several frames of the still bench: their median, and their spread in the sigma (a frame's
-  // noise moved the estimate by up to 4 um on some benches, more than the fits' scatter says).
+  // Several frames of the still bench: their median, and their spread in the sigma (the sensor's
+  // noise; the frames of one measurement agreed to about 1.5 um on the benches measured).
   std::vector<double> offsets, sigmas;
   CoaxialOffset o;
   for (int f = 0; f < options_.side_frames; ++f) {
