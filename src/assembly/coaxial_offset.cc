@@ -137,24 +137,21 @@ CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSea
   if (!((cam.project(s.hole_centre + 1e-3 * s.across) - face).norm() / 1e-3 > 1.0)) {
     throw Error("coaxial offset: " + cam.name + " does not see that direction across the rod (it looks along it)");
   }
-  tracking::RodAxisSearch rod;
-  rod.from = rod_a;
-  rod.to = rod_b;
-  rod.search_px = s.search_px;
-  rod.expected_width_px = expected_width(s.hole_centre, s.rod_radius_mm);
-  rod.min_step = s.min_step;
-  out.rod = tracking::find_bright_rod_axis(grey, rod);
+  auto find_axis = [&](const Eigen::Vector2d& from, const Eigen::Vector2d& to, const Eigen::Vector3d& at, double radius_mm) {
+    tracking::RodAxisSearch search;
+    search.from = from;
+    search.to = to;
+    search.search_px = s.search_px;
+    search.expected_width_px = expected_width(at, radius_mm);
+    search.min_step = s.min_step;
+    return tracking::find_bright_rod_axis(grey, search);
+  };
+  out.rod = find_axis(rod_a, rod_b, s.hole_centre, s.rod_radius_mm);
   if (!out.rod.ok()) {
     out.failure = "the rod's axis in " + cam.name + ": " + out.rod.failure;
     return out;
   }
-  tracking::RodAxisSearch peg;
-  peg.from = peg_a;
-  peg.to = peg_b;
-  peg.search_px = s.search_px;
-  peg.expected_width_px = expected_width(s.peg_tip, s.peg_radius_mm);
-  peg.min_step = s.min_step;
-  out.peg = tracking::find_bright_rod_axis(grey, peg);
+  out.peg = find_axis(peg_a, peg_b, s.peg_tip, s.peg_radius_mm);
   if (!out.peg.ok()) {
     out.failure = "the peg's axis in " + cam.name + ": " + out.peg.failure;
     return out;
