@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "tracking/bright_rod_end.h"
+#include "tracking/shaded_bar_fit.h"
 #include "tracking/shaded_edge_fit.h"
 
 namespace loupe::assembly {
@@ -30,6 +31,35 @@ double line_sigma_px(const tracking::RodAxis& a, double length_px, double from_c
   return a.rms_px * std::sqrt(1.0 / n + from_centre_px * from_centre_px / (n * spread));
 }
 
+// The image about a stretch of an axis, smoothed by 1 px in floating point, sampled bilinearly
+// (NaN outside it).
+class SmoothedPatch {
+ public:
+  SmoothedPatch(const cv::Mat& grey, const Eigen::Vector2d& a, const Eigen::Vector2d& b, double reach) {
+    box_ = cv::Rect(cv::Point(static_cast<int>(std::floor(std::min(a.x(), b.x()) - reach)),
+                              static_cast<int>(std::floor(std::min(a.y(), b.y()) - reach))),
+                    cv::Point(static_cast<int>(std::ceil(std::max(a.x(), b.x()) + reach)),
+                              static_cast<int>(std::ceil(std::max(a.y(), b.y()) + reach)))) &
+           cv::Rect(0, 0, grey.cols, grey.rows);
+    if (box_.area() == 0) return;
+    grey(box_).convertTo(roi_, CV_32F);
+    cv::GaussianBlur(roi_, roi_, cv::Size(0, 0), 1.0);
+  }
+  bool empty() const { return roi_.empty(); }
+  double operator()(const Eigen::Vector2d& p) const {
+    const double x = p.x() - box_.x, y = p.y() - box_.y;
+    const int u = static_cast<int>(std::floor(x)), v = static_cast<int>(std::floor(y));
+    if (u < 0 || v < 0 || u + 1 >= roi_.cols || v + 1 >= roi_.rows) return std::nan("");
+    const double fu = x - u, fv = y - v;
+    auto px = [&](int i, int j) { return static_cast<double>(roi_.at<float>(j, i)); };
+    return (1 - fv) * ((1 - fu) * px(u, v) + fu * px(u + 1, v)) + fv * ((1 - fu) * px(u, v + 1) + fu * px(u + 1, v + 1));
+  }
+
+ private:
+  cv::Rect box_;
+  cv::Mat roi_;
+};
+
 // A cylinder's silhouette on one side of its measured axis, between the axis's points nearest
 // `from` and `to`: at stations every 2 px, the steepest fall of brightness outwards within
 // +-window_px of axis + side * radius_px (on the image smoothed by 1 px), then the edge fitted as a
@@ -45,24 +75,8 @@ std::vector<Eigen::Vector2d> silhouette_points(const cv::Mat& grey, const Line2d
   const double length = (b - a).norm();
   if (!(length > 4)) return {};
   const Eigen::Vector2d along = (b - a) / length, out = side * n;
-  const double reach = radius_px + window_px + 6;
-  const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(std::floor(std::min(a.x(), b.x()) - reach)),
-                                          static_cast<int>(std::floor(std::min(a.y(), b.y()) - reach))),
-                                cv::Point(static_cast<int>(std::ceil(std::max(a.x(), b.x()) + reach)),
-                                          static_cast<int>(std::ceil(std::max(a.y(), b.y()) + reach)))) &
-                       cv::Rect(0, 0, grey.cols, grey.rows);
-  if (box.area() == 0) return {};
-  cv::Mat roi;
-  grey(box).convertTo(roi, CV_32F);
-  cv::GaussianBlur(roi, roi, cv::Size(0, 0), 1.0);
-  auto g = [&](const Eigen::Vector2d& p) {
-    const double x = p.x() - box.x, y = p.y() - box.y;
-    const int u = static_cast<int>(std::floor(x)), v = static_cast<int>(std::floor(y));
-    if (u < 0 || v < 0 || u + 1 >= roi.cols || v + 1 >= roi.rows) return std::nan("");
-    const double fu = x - u, fv = y - v;
-    auto px = [&](int i, int j) { return static_cast<double>(roi.at<float>(j, i)); };
-    return (1 - fv) * ((1 - fu) * px(u, v) + fu * px(u + 1, v)) + fv * ((1 - fu) * px(u, v + 1) + fu * px(u + 1, v + 1));
-  };
+  const SmoothedPatch g(grey, a, b, radius_px + window_px + 6);
+  if (g.empty()) return {};
   constexpr double kStep = 0.25;
   // Each station's steepest fall outwards (its centre and offset), the start of its fit.
   std::vector<Eigen::Vector2d> centres;
@@ -112,6 +126,66 @@ std::vector<Eigen::Vector2d> silhouette_points(const cv::Mat& grey, const Line2d
   }
   if (kept.size() < 8) return {};
   return kept;
+}
+
+// A thin cylinder's middle at stations every 2 px along its measured axis between the points
+// nearest `from` and `to`: each profile across it along n (on the image smoothed by 1 px, 3 sigma
+// and 1 px beyond its silhouettes wherever in the search its middle lies) fitted as a bar of
+// width_px blurred by sigma, its brightness quadratic across it (tracking::fit_shaded_bar).
+// Returns the middles within 1 px of their median offset from the axis (empty when fewer than 8).
+std::vector<Eigen::Vector2d> bar_middles(const cv::Mat& grey, const Line2d& axis, const Eigen::Vector2d& from,
+                                         const Eigen::Vector2d& to, const Eigen::Vector2d& n, double width_px,
+                                         double sigma) {
+  const Eigen::Vector2d a = axis.project(from), b = axis.project(to);
+  const double length = (b - a).norm();
+  if (!(length > 4)) return {};
+  const Eigen::Vector2d along = (b - a) / length;
+  // The axis is the midline of its silhouettes' steepest changes, which on a peg lit from one
+  // side lies up to 3 px towards the light: the middle is searched over most of its width.
+  const double reach = std::max(2.0, 0.6 * width_px);
+  const double half = 0.5 * width_px + 3 * sigma + 1 + reach;
+  const SmoothedPatch g(grey, a, b, half + 4);
+  if (g.empty()) return {};
+  std::vector<Eigen::Vector2d> middles;
+  std::vector<double> offsets;
+  for (double sk = 1.0; sk < length - 1.0; sk += 2.0) {
+    const Eigen::Vector2d c = a + sk * along;
+    std::vector<double> ts, gs;
+    for (double t = -half; t <= half + 1e-9; t += 0.25) {
+      ts.push_back(t);
+      gs.push_back(g(c + t * n));
+    }
+    const tracking::ShadedBarFit f = tracking::fit_shaded_bar(ts, gs, 0.0, reach, width_px, sigma, true);
+    if (!f.ok || !(f.brightness > 0)) continue;
+    middles.push_back(c + f.middle * n);
+    offsets.push_back(f.middle);
+  }
+  if (offsets.size() < 8) return {};
+  const double m = median_of(offsets);
+  std::vector<Eigen::Vector2d> kept;
+  for (std::size_t i = 0; i < middles.size(); ++i) {
+    if (std::abs(offsets[i] - m) <= 1.0) kept.push_back(middles[i]);
+  }
+  if (kept.size() < 8) return {};
+  return kept;
+}
+
+// How far p lies from `line` along n (px), whichever way the line's normal points.
+double along_from(const Line2d& line, const Eigen::Vector2d& n, const Eigen::Vector2d& p) {
+  return line.signed_distance(p) / line.normal().dot(n);
+}
+
+// One sigma of a line fitted to `pts` at `at`: the points' scatter about it, over their number,
+// grown by the lever from their centre.
+double fitted_line_sigma_px(const Line2d& line, const std::vector<Eigen::Vector2d>& pts, const Eigen::Vector2d& at) {
+  Eigen::Vector2d centre(0, 0);
+  double ss = 0;
+  for (const auto& p : pts) centre += p, ss += std::pow(line.signed_distance(p), 2);
+  const double n = static_cast<double>(pts.size());
+  centre /= n;
+  const double length = (pts.front() - pts.back()).norm();
+  const double lever = (at - centre).dot(line.direction());
+  return std::sqrt(ss / n) * std::sqrt(1.0 / n + lever * lever / (n * std::max(length * length / 12.0, 1.0)));
 }
 
 }  // namespace
@@ -181,47 +255,80 @@ CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSea
     end_search.min_step = s.min_step;
     end_search.around = face;
     const tracking::RodEnd rod_end = tracking::find_bright_rod_end(grey, out.rod.axis.flipped(), end_search);
+    if (!rod_end.ok()) {
+      out.failure = "the rod's face in " + cam.name + ": " + rod_end.failure;
+      return out;
+    }
+    // The peg's end is searched where the gap to the face as found puts it: the camera's pointing
+    // error (24-45 px) moves the prediction of both, and a search about the tip's own prediction
+    // took the jaws' front, 65 px behind the tip, for the peg's end (the peg's stretch then lay
+    // between the jaws, 19 um off).
     end_search.search_px = s.peg_end_search_px;
-    end_search.around = cam.project(s.peg_tip);
+    end_search.around = rod_end.end_px + (cam.project(s.peg_tip) - face);
     const tracking::RodEnd peg_end = tracking::find_bright_rod_end(grey, out.peg.axis, end_search);
-    if (!rod_end.ok() || !peg_end.ok()) {
-      out.failure = std::string("the ") + (rod_end.ok() ? "peg's end" : "rod's face") + " in " + cam.name + ": " +
-                    (rod_end.ok() ? peg_end.failure : rod_end.failure);
+    if (!peg_end.ok()) {
+      out.failure = "the peg's end in " + cam.name + ": " + peg_end.failure;
       return out;
     }
     out.rod_face_px = rod_end.end_px;
     out.peg_end_px = peg_end.end_px;
     const double k = out.px_per_mm;
     const Eigen::Vector2d rod_in = out.rod.axis.direction(), peg_back = -out.peg.axis.direction();
-    const double rod_r_px = 0.5 * out.rod.width_px, peg_r_px = 0.5 * out.peg.width_px;
-    // The blur from the rod's long, evenly shaded silhouette; the peg's (at the same depth) fitted with it.
+    const double rod_r_px = 0.5 * out.rod.width_px;
+    const Eigen::Vector2d rod_from = rod_end.end_px + s.rod_from_mm * k * rod_in, rod_to = rod_end.end_px + s.rod_to_mm * k * rod_in;
+    // The rod's middle from both its silhouettes, each fitted as a blurred step with a ramp
+    // inside: the lit one over the long stretch (its line, and the blur: it is evenly shaded), the
+    // shaded one behind the face only, fitted with that blur, for the diameter.
     double sigma = 0.0;
-    const std::vector<Eigen::Vector2d> rod_pts =
-        silhouette_points(grey, out.rod.axis, rod_end.end_px + s.rod_from_mm * k * rod_in, rod_end.end_px + s.rod_to_mm * k * rod_in,
-                          n, side, rod_r_px, 0.25 * rod_r_px + 3, 4.0, s.min_step, sigma);
+    const std::vector<Eigen::Vector2d> lit_pts =
+        silhouette_points(grey, out.rod.axis, rod_from, rod_end.end_px + s.rod_lit_to_mm * k * rod_in, n, side, rod_r_px,
+                          0.25 * rod_r_px + 3, 4.0, s.min_step, sigma);
     out.edge_sigma_px = sigma;
-    const std::vector<Eigen::Vector2d> peg_pts =
-        rod_pts.empty() ? std::vector<Eigen::Vector2d>{}
-                        : silhouette_points(grey, out.peg.axis, peg_end.end_px + s.peg_to_mm * k * peg_back,
-                                            peg_end.end_px + s.peg_from_mm * k * peg_back, n, side, peg_r_px, 2.0,
-                                            std::min(2.5, 2 * peg_r_px - 3 * sigma), s.min_step, sigma);
-    out.rod_edge_points = static_cast<int>(rod_pts.size());
-    out.peg_edge_points = static_cast<int>(peg_pts.size());
-    if (rod_pts.empty() || peg_pts.empty()) {
-      out.failure = std::string("the ") + (rod_pts.empty() ? "rod's" : "peg's") + " silhouette on the " + (side > 0 ? "+" : "-") +
+    const std::vector<Eigen::Vector2d> shaded_pts =
+        lit_pts.empty() ? std::vector<Eigen::Vector2d>{}
+                        : silhouette_points(grey, out.rod.axis, rod_from, rod_to, n, -side, rod_r_px, 0.25 * rod_r_px + 3, 4.0,
+                                            s.min_step, sigma);
+    if (lit_pts.empty() || shaded_pts.empty()) {
+      out.failure = std::string("the rod's silhouette on the ") + ((lit_pts.empty() ? side : -side) > 0 ? "+" : "-") +
                     " side in " + cam.name + " was not found";
       return out;
     }
-    // The peg's silhouette against the rod's, extended: their heights differ by the offset plus
-    // the radii's difference.
-    const Line2d rod_edge = Line2d::fit_total_least_squares(rod_pts);
-    const double cos_en = rod_edge.normal().dot(n);
-    if (!(std::abs(cos_en) > 0.9)) {
-      out.failure = "the rod's silhouette in " + cam.name + " is not along its axis";
+    const Line2d lit = Line2d::fit_total_least_squares(lit_pts);
+    if (!(std::abs(lit.normal().dot(n)) > 0.9)) {
+      out.failure = "the rod's lit silhouette in " + cam.name + " is not along its axis";
       return out;
     }
+    // Its diameter as imaged (the shaded points' mean distance from the lit line) gives the scale
+    // at the rod's depth (the peg's too): the nominal camera's, off by its focal length's and
+    // distance's errors (0.3 % is 3 um on the rod's radius), is only checked against it.
+    double across_sum = 0, across_sum2 = 0;
+    for (const auto& p : shaded_pts) {
+      const double d = along_from(lit, n, p);
+      across_sum += d, across_sum2 += d * d;
+    }
+    const double ns = static_cast<double>(shaded_pts.size());
+    out.rod_diameter_px = std::abs(across_sum / ns);
+    const double diameter_sigma_px = std::sqrt(std::max(0.0, across_sum2 / ns - std::pow(across_sum / ns, 2)) / ns);
+    const double scale = out.rod_diameter_px / (2 * s.rod_radius_mm);
+    if (std::abs(scale / k - 1) > 0.05) {
+      out.failure = "the rod's silhouettes in " + cam.name + " lie " + std::to_string(out.rod_diameter_px) +
+                    " px apart, where its diameter and the camera give " + std::to_string(2 * s.rod_radius_mm * k) + " px";
+      return out;
+    }
+    out.px_per_mm = scale;
+    // The peg's middle from its whole profile: a shaded bar of its diameter at that scale.
+    const std::vector<Eigen::Vector2d> peg_pts =
+        bar_middles(grey, out.peg.axis, peg_end.end_px + s.peg_to_mm * scale * peg_back,
+                    peg_end.end_px + s.peg_from_mm * scale * peg_back, n, 2 * s.peg_radius_mm * scale, sigma);
+    out.rod_edge_points = static_cast<int>(std::min(lit_pts.size(), shaded_pts.size()));
+    out.peg_edge_points = static_cast<int>(peg_pts.size());
+    if (peg_pts.empty()) {
+      out.failure = "the peg's profile in " + cam.name + " was not found";
+      return out;
+    }
+    // The peg's middles against the rod's middle line, extended to them.
     std::vector<double> heights;
-    for (const auto& p : peg_pts) heights.push_back(rod_edge.signed_distance(p) / cos_en);
+    for (const auto& p : peg_pts) heights.push_back(along_from(lit, n, p) + side * 0.5 * out.rod_diameter_px);
     const double m = median_of(heights);
     double sum = 0, sum2 = 0;
     int used = 0;
@@ -232,20 +339,12 @@ CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSea
       peg_centre += peg_pts[i];
     }
     const double mean = sum / used;
-    out.offset_px = mean - side * (s.peg_radius_mm - s.rod_radius_mm) * k;
-    out.offset_mm = out.offset_px / k;
-    // The rod's line at the peg: its points' scatter grown by the lever from their centre; the
-    // peg's heights' mean.
-    Eigen::Vector2d rod_centre(0, 0);
-    double rod_ss = 0;
-    for (const auto& p : rod_pts) rod_centre += p, rod_ss += std::pow(rod_edge.signed_distance(p), 2);
-    rod_centre /= static_cast<double>(rod_pts.size());
-    const double nr = static_cast<double>(rod_pts.size());
-    const double rod_length = (rod_pts.front() - rod_pts.back()).norm();
-    const double lever = (peg_centre / used - rod_centre).dot(rod_edge.direction());
-    const double rod_sigma = std::sqrt(rod_ss / nr) * std::sqrt(1.0 / nr + lever * lever / (nr * std::max(rod_length * rod_length / 12.0, 1.0)));
+    out.offset_px = mean;
+    out.offset_mm = mean / scale;
+    peg_centre /= used;
+    const double rod_sigma = std::hypot(fitted_line_sigma_px(lit, lit_pts, peg_centre), 0.5 * diameter_sigma_px);
     const double peg_sigma = std::sqrt(std::max(0.0, sum2 / used - mean * mean) / used);
-    out.sigma_mm = std::hypot(std::max(rod_sigma, kFloorPx), std::max(peg_sigma, kFloorPx)) / k;
+    out.sigma_mm = std::hypot(std::max(rod_sigma, kFloorPx), std::max(peg_sigma, kFloorPx)) / scale;
     return out;
   }
   out.offset_mm = out.offset_px / out.px_per_mm;

@@ -13,12 +13,18 @@
 // (tracking::find_bright_rod_axis). With `side` 0 the axes are the answer; that suits cylinders lit
 // evenly about the view (CCD-1 under its ring light). Lit from one side (CCD-2: the scene's lights
 // come from above) the shaded silhouette fades into the background and a thin peg's midline moves
-// towards the light (0.6-1.9 px measured); with `side` the lit silhouettes are used instead:
-// the rod's face and the peg's end are found along the axes (tracking::find_bright_rod_end), over
-// a stretch behind each every station's profile across the lit silhouette is fitted as a blurred
-// step with a ramp inside (tracking::fit_shaded_edge; the blur fitted on the rod, whose long
-// silhouette is evenly shaded, and used for the peg at the same depth), and the peg's silhouette
-// points are measured against the rod's silhouette line, less the radii's difference.
+// towards the light (0.6-1.9 px measured); with `side` the profiles are fitted instead. The rod's
+// face and the peg's end are found along the axes (tracking::find_bright_rod_end; the peg's where
+// the gap to the face as found puts it). Behind the face, each station's profile across the rod's
+// lit and shaded silhouettes is fitted as a blurred step with a ramp inside
+// (tracking::fit_shaded_edge; the blur fitted on the lit one): the lit line over a long stretch,
+// the rod's diameter as the shaded points' distance from it (which also gives the scale: the
+// nominal camera's is off by its focal length's error, 3 um on the rod's radius at 0.3 %). Before
+// the peg's end, each station's whole profile across the peg is fitted as a shaded bar of the
+// peg's diameter with that blur, its brightness quadratic across it (tracking::fit_shaded_bar: the
+// peg is brightest just inside its lit silhouette; a linear one put the peg 3 um towards the light
+// on average over 24 benches, the quadratic 1.5 um), and the peg's middles are measured against
+// the rod's middle line, extended to them.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 #include <string>
@@ -41,6 +47,10 @@ struct CoaxialOffsetSearch {
   // The stretches of each cylinder used (mm along its axis): the rod behind its face, clear of the
   // face's rim and of what it rests on; the peg's free stretch before its tip, clear of the jaws.
   double rod_from_mm = 0.1, rod_to_mm = 0.9;
+  // side != 0: the rod's lit silhouette runs on to here (nothing it rests on is on that side).
+  // Its line is extended some 100 px to the peg, and the slope of a 0.8 mm stretch followed the
+  // pixels' staircase: 0.5 px at the peg for 0.1 px of the rod's motion.
+  double rod_lit_to_mm = 3.0;
   double peg_from_mm = 0.65, peg_to_mm = 0.1;
   double search_px = 60.0;  // how far across its prediction each axis may lie
   // side != 0: how far along its axis from the prediction the rod's face and the peg's end are
@@ -53,16 +63,19 @@ struct CoaxialOffsetSearch {
 
 struct CoaxialOffset {
   // The peg's axis minus the hole's, along `across` (mm): with side 0 where the rod's face cuts
-  // the rod's axis in the image, else at the peg's silhouette stations. And its one sigma from the
-  // scatter of the fits (the axes', or the silhouettes' with the lever of extending the rod's to
-  // the peg), at least 0.1 px for each cylinder: the fitted edges of rendered bars are off by up
-  // to 0.07 px with where an edge falls in its pixel (coaxial_offset_test), which no scatter shows.
+  // the rod's axis in the image, else at the peg's middles. And its one sigma from the scatter of
+  // the fits (the axes', or the rod's lit line with the lever of extending it to the peg and its
+  // diameter's, and the peg's middles'), at least 0.1 px for each cylinder: the fitted edges of
+  // rendered bars are off by up to 0.07 px with where an edge falls in its pixel
+  // (coaxial_offset_test), which no scatter shows.
   double offset_mm = 0.0;
   double sigma_mm = 0.0;
   double offset_px = 0.0, px_per_mm = 0.0;
   tracking::RodAxis rod, peg;  // the axes (which locate the silhouettes where side != 0)
-  int rod_edge_points = 0, peg_edge_points = 0;  // side != 0: the stations on each silhouette
-  double edge_sigma_px = 0.0;  // side != 0: the blur fitted on the rod's silhouette
+  // side != 0: the stations used on the rod's sparser silhouette, and on the peg's middle.
+  int rod_edge_points = 0, peg_edge_points = 0;
+  double edge_sigma_px = 0.0;   // side != 0: the blur fitted on the rod's lit silhouette
+  double rod_diameter_px = 0.0;  // side != 0: between its fitted silhouettes; px_per_mm is this over the diameter
   Eigen::Vector2d rod_face_px{0, 0}, peg_end_px{0, 0};  // side != 0: where they were found
   std::string failure;  // empty when measured
   bool ok() const { return failure.empty(); }

@@ -827,7 +827,7 @@ bool Peg002Procedure::align_z_in_side_camera() {
   for (double v : offsets) frames_um.push_back(-1000 * v);
   log_estimate("Z in the side camera (" + options_.ccd2 + ")", {{"dz_um", 1000 * e}},
                {{"frames_dz_um", frames_um}, {"px_per_mm", o.px_per_mm}, {"sigma_um", 1000 * side_z_sigma_mm_},
-                {"edge_blur_px", o.edge_sigma_px}, {"rod_face_px", {o.rod_face_px.x(), o.rod_face_px.y()}},
+                {"edge_blur_px", o.edge_sigma_px}, {"rod_diameter_px", o.rod_diameter_px}, {"rod_face_px", {o.rod_face_px.x(), o.rod_face_px.y()}},
                 {"peg_end_px", {o.peg_end_px.x(), o.peg_end_px.y()}},
                 {"rod_axis_rms_px", o.rod.rms_px}, {"peg_axis_rms_px", o.peg.rms_px}, {"rod_edge_stations", o.rod_edge_points},
                 {"peg_edge_stations", o.peg_edge_points}, {"ccd3_dz_um", 1000 * (hole_ - tip_).z()}});

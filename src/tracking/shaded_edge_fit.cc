@@ -44,34 +44,47 @@ ShadedEdgeFit fit_shaded_edge(const std::vector<double>& t, const std::vector<do
   for (std::size_t i = 0; i < t.size(); ++i) {
     if (!std::isfinite(t[i]) || !std::isfinite(g[i])) return out;
   }
-  // A grid over the edge (and the blur), then a parabola through the best edge's neighbours.
-  constexpr double kEdgeStep = 0.02;
+  // A grid over the edge (and the blur), then parabolas through the best's neighbours: over the
+  // blur first (each sigma's best edge), then over the edge at that blur. A blur left on its
+  // 0.1 px grid moved the peg's edge fitted with it by 0.4 px between neighbouring sigmas.
+  constexpr double kEdgeStep = 0.02, kSigmaStep = 0.1;
   const int na = static_cast<int>(std::ceil(reach_px / kEdgeStep));
   std::vector<double> sigmas;
   if (sigma > 0) {
     sigmas = {sigma};
   } else {
-    for (double s = 0.3; s <= 4.0 + 1e-9; s += 0.1) sigmas.push_back(s);
+    for (double s = 0.3; s <= 4.0 + 1e-9; s += kSigmaStep) sigmas.push_back(s);
   }
-  double best_ss = std::numeric_limits<double>::infinity(), best_sigma = 0;
-  int best_i = 0;
-  std::vector<double> best_row;
-  for (double s : sigmas) {
-    std::vector<double> row(2 * na + 1);
-    for (int i = -na; i <= na; ++i) row[i + na] = solve_at(t, g, a0 + i * kEdgeStep, s).ss;
-    for (int i = 0; i <= 2 * na; ++i) {
-      if (row[i] < best_ss) {
-        best_ss = row[i];
-        best_sigma = s;
-        best_i = i - na;
-        best_row = row;
-      }
+  auto parabola_shift = [](double l, double c, double r) {
+    const double den = l - 2 * c + r;
+    return den > 0 ? std::clamp(0.5 * (l - r) / den, -0.5, 0.5) : 0.0;
+  };
+  // The edge's grid at one blur: the best index (from -na) and the row of sums of squares.
+  auto edge_grid = [&](double s, std::vector<double>& row) {
+    row.assign(2 * na + 1, std::numeric_limits<double>::infinity());
+    int best = 0;
+    for (int i = -na; i <= na; ++i) {
+      row[i + na] = solve_at(t, g, a0 + i * kEdgeStep, s).ss;
+      if (row[i + na] < row[best + na]) best = i;
     }
+    return best;
+  };
+  std::vector<double> row, best_row, sigma_ss(sigmas.size());
+  std::size_t best_k = 0;
+  int best_i = 0;
+  for (std::size_t k = 0; k < sigmas.size(); ++k) {
+    const int i = edge_grid(sigmas[k], row);
+    sigma_ss[k] = row[i + na];
+    if (k == 0 || sigma_ss[k] < sigma_ss[best_k]) best_k = k, best_i = i, best_row = row;
   }
-  if (!std::isfinite(best_ss) || std::abs(best_i) >= na) return out;
-  const double l = best_row[best_i + na - 1], c = best_row[best_i + na], r = best_row[best_i + na + 1];
-  const double den = l - 2 * c + r;
-  const double shift = den > 0 ? std::clamp(0.5 * (l - r) / den, -0.5, 0.5) : 0.0;
+  if (!std::isfinite(sigma_ss[best_k])) return out;
+  double best_sigma = sigmas[best_k];
+  if (best_k > 0 && best_k + 1 < sigmas.size()) {
+    best_sigma += kSigmaStep * parabola_shift(sigma_ss[best_k - 1], sigma_ss[best_k], sigma_ss[best_k + 1]);
+    best_i = edge_grid(best_sigma, best_row);
+  }
+  if (!std::isfinite(best_row[best_i + na]) || std::abs(best_i) >= na) return out;
+  const double shift = parabola_shift(best_row[best_i + na - 1], best_row[best_i + na], best_row[best_i + na + 1]);
   out.edge = a0 + (best_i + shift) * kEdgeStep;
   out.sigma = best_sigma;
   const Solve s = solve_at(t, g, out.edge, best_sigma);

@@ -115,6 +115,33 @@ TEST(CoaxialOffset, TheLitSilhouetteHoldsWhereTheShadedSideFadesIntoTheBackgroun
   EXPECT_NEAR(o.edge_sigma_px, std::sqrt(1.0 + 1.0 / 12 + 1.0), 0.15);
 }
 
+TEST(CoaxialOffset, TheScaleComesFromTheRodsDiameterAsImaged) {
+  // The camera believed 1.5 % off in focal length (a bench's is within 0.3 %): the rod's radius in
+  // pixels from it would be 1.25 px off, 15 um of offset. Its silhouettes as imaged give it instead.
+  const Camera cam = side_camera();
+  const cv::Mat image = side_view(cam, {{0.0, 3.0, 0.0, 1.0, 150, 40}, {-1.0, -0.2, -0.008, 0.04, 90, 20}});
+  Camera believed = cam;
+  PinholeIntrinsics k = cam.pinhole();
+  k.fx *= 1.015;
+  k.fy *= 1.015;
+  believed.intrinsics = k;
+  CoaxialOffsetSearch s = search_for(believed);
+  s.side = 1;
+  const CoaxialOffset o = measure_coaxial_offset(image, s);
+  ASSERT_TRUE(o.ok()) << o.failure;
+  EXPECT_NEAR(o.rod_diameter_px, 2.0 / 0.012, 0.3);
+  EXPECT_NEAR(o.px_per_mm, 1000.0 / 12.0, 0.15);
+  EXPECT_NEAR(1000 * o.offset_mm, -8.0, 1.5);
+  // Beyond 5 % the silhouettes found are not the rod's as believed: said so.
+  k.fx = k.fy = cam.pinhole().fx * 1.08;
+  believed.intrinsics = k;
+  s = search_for(believed);
+  s.side = 1;
+  const CoaxialOffset far = measure_coaxial_offset(image, s);
+  EXPECT_FALSE(far.ok());
+  EXPECT_NE(far.failure.find("px apart"), std::string::npos) << far.failure;
+}
+
 TEST(CoaxialOffset, SaysWhatIsMissingAndRefusesBadDirections) {
   const Camera cam = side_camera();
   const cv::Mat rod_only = side_view(cam, {{0.0, 3.0, 0.0, 1.0, 120, 120}});

@@ -69,6 +69,22 @@ TEST(ShadedEdgeFit, HoldsWithNoiseAndAnEvenlyLitPart) {
   EXPECT_LT(worst, 0.1);
 }
 
+TEST(ShadedEdgeFit, FindsABlurBetweenTheGridsStepsAndTheEdgeBehindIt) {
+  // Blurs between the 0.1 px grid's steps: on it, the edge of a step with a ramp moved with the
+  // blur's grid point (a blur of 1.4 or 1.5 moved the side camera's peg by 0.4 px).
+  const std::vector<double> t = samples(-3.0, 3.0);
+  for (double sigma : {1.03, 1.27, 1.45, 1.48}) {
+    const ShadedEdgeFit f = fit_shaded_edge(t, profile(t, 0.21, sigma, 12, 70, -6), 0.0, 1.0, 0.0);
+    ASSERT_TRUE(f.ok);
+    EXPECT_NEAR(f.sigma, sigma, 0.02);
+    EXPECT_NEAR(f.edge, 0.21, 0.02) << "sigma " << sigma;
+  }
+  // An edge below the search's start is found too (each grid row is searched on both sides).
+  const ShadedEdgeFit below = fit_shaded_edge(t, profile(t, -0.6, 1.2, 12, 70, -6), 0.0, 1.0, 1.2);
+  ASSERT_TRUE(below.ok);
+  EXPECT_NEAR(below.edge, -0.6, 0.02);
+}
+
 TEST(ShadedEdgeFit, SaysSoWhenItCannotFit) {
   const std::vector<double> t = samples(-2, 2);
   const std::vector<double> g = profile(t, 0.0, 1.0, 10, 50, 0);
