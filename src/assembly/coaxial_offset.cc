@@ -211,21 +211,48 @@ CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSea
   if (!((cam.project(s.hole_centre + 1e-3 * s.across) - face).norm() / 1e-3 > 1.0)) {
     throw Error("coaxial offset: " + cam.name + " does not see that direction across the rod (it looks along it)");
   }
-  auto find_axis = [&](const Eigen::Vector2d& from, const Eigen::Vector2d& to, const Eigen::Vector3d& at, double radius_mm) {
+  auto find_axis = [&](const Eigen::Vector2d& from, const Eigen::Vector2d& to, const Eigen::Vector3d& at, double radius_mm,
+                       double search_px) {
     tracking::RodAxisSearch search;
     search.from = from;
     search.to = to;
-    search.search_px = s.search_px;
+    search.search_px = search_px;
     search.expected_width_px = expected_width(at, radius_mm);
     search.min_step = s.min_step;
     return tracking::find_bright_rod_axis(grey, search);
   };
-  out.rod = find_axis(rod_a, rod_b, s.hole_centre, s.rod_radius_mm);
+  // The rod first, over a wide search and a long stretch (the camera's pointing error moves it
+  // across and along: 45-90 px at three times the declared mounting tolerance), then again over
+  // its stretch behind the face: where the face is found (side != 0), else as predicted.
+  const tracking::RodAxis rough = find_axis(rod_a, cam.project(s.hole_centre + s.rod_search_to_mm * s.hole_axis), s.hole_centre,
+                                            s.rod_radius_mm, s.rod_search_px);
+  if (!rough.ok()) {
+    out.failure = "the rod's axis in " + cam.name + ": " + rough.failure;
+    return out;
+  }
+  // How far the image lies from the prediction, as the rod's face shows it (side != 0): the peg is
+  // searched about its prediction moved by it.
+  Eigen::Vector2d shift(0, 0);
+  tracking::RodEnd rod_end;
+  if (s.side != 0) {
+    tracking::RodEndSearch end_search;
+    end_search.search_px = s.face_search_px;
+    end_search.min_step = s.min_step;
+    end_search.around = face;
+    rod_end = tracking::find_bright_rod_end(grey, rough.axis.flipped(), end_search);
+    if (!rod_end.ok()) {
+      out.failure = "the rod's face in " + cam.name + ": " + rod_end.failure;
+      return out;
+    }
+    shift = rod_end.end_px - face;
+  }
+  out.rod = s.side != 0 ? find_axis(rod_a + shift, rod_b + shift, s.hole_centre, s.rod_radius_mm, s.search_px)
+                        : find_axis(rough.axis.project(rod_a), rough.axis.project(rod_b), s.hole_centre, s.rod_radius_mm, s.search_px);
   if (!out.rod.ok()) {
     out.failure = "the rod's axis in " + cam.name + ": " + out.rod.failure;
     return out;
   }
-  out.peg = find_axis(peg_a, peg_b, s.peg_tip, s.peg_radius_mm);
+  out.peg = find_axis(peg_a + shift, peg_b + shift, s.peg_tip, s.peg_radius_mm, s.search_px);
   if (!out.peg.ok()) {
     out.failure = "the peg's axis in " + cam.name + ": " + out.peg.failure;
     return out;
@@ -246,25 +273,18 @@ CoaxialOffset measure_coaxial_offset(const cv::Mat& grey, const CoaxialOffsetSea
   }
   out.offset_px = -out.peg.axis.signed_distance(q) / cos_pr;
   if (s.side != 0) {
-    // Each cylinder's lit silhouette, less its radius, in place of its axis. The stretches are
-    // taken from where the rod's face and the peg's end are found along their axes (the
-    // prediction's error would move them onto what the rod rests on, or off the peg's end).
+    // The profiles in place of the axes, over stretches taken from where the rod's face and the
+    // peg's end are found (the prediction's error would move them onto what the rod rests on, or
+    // off the peg's end).
     const double side = s.side > 0 ? 1.0 : -1.0;
     tracking::RodEndSearch end_search;
-    end_search.search_px = s.face_search_px;
     end_search.min_step = s.min_step;
-    end_search.around = face;
-    const tracking::RodEnd rod_end = tracking::find_bright_rod_end(grey, out.rod.axis.flipped(), end_search);
-    if (!rod_end.ok()) {
-      out.failure = "the rod's face in " + cam.name + ": " + rod_end.failure;
-      return out;
-    }
     // The peg's end is searched where the gap to the face as found puts it: the camera's pointing
-    // error (24-45 px) moves the prediction of both, and a search about the tip's own prediction
-    // took the jaws' front, 65 px behind the tip, for the peg's end (the peg's stretch then lay
-    // between the jaws, 19 um off).
+    // error (24-45 px as declared) moves the prediction of both, and a search about the tip's own
+    // prediction took the jaws' front, 65 px behind the tip, for the peg's end (the peg's stretch
+    // then lay between the jaws, 19 um off).
     end_search.search_px = s.peg_end_search_px;
-    end_search.around = rod_end.end_px + (cam.project(s.peg_tip) - face);
+    end_search.around = cam.project(s.peg_tip) + shift;
     const tracking::RodEnd peg_end = tracking::find_bright_rod_end(grey, out.peg.axis, end_search);
     if (!peg_end.ok()) {
       out.failure = "the peg's end in " + cam.name + ": " + peg_end.failure;

@@ -53,9 +53,13 @@ struct CoaxialOffsetSearch {
   double rod_lit_to_mm = 3.0;
   double peg_from_mm = 0.65, peg_to_mm = 0.1;
   double search_px = 60.0;  // how far across its prediction each axis may lie
+  // The rod is found first, this far across its prediction over its stretch from rod_from_mm to
+  // rod_search_to_mm (nothing else in view is a pair of silhouettes its width apart); where
+  // side != 0 everything else is then searched about where its face is found.
+  double rod_search_px = 150.0, rod_search_to_mm = 2.0;
   // side != 0: how far along its axis from the prediction the rod's face and the peg's end are
   // searched (the peg's no farther than its free stretch: the jaws behind it end in a fall too).
-  double face_search_px = 60.0, peg_end_search_px = 35.0;
+  double face_search_px = 120.0, peg_end_search_px = 35.0;
   double min_step = 2.0;    // each silhouette's grey-level change over 2 px
   // 0: the axes. +1 (-1): the silhouettes on the +across (-across) side (see above).
   int side = 0;
