@@ -183,7 +183,7 @@ struct Peg002Counts {
   int align_x = 0, align_z = 0;
   int registrations = 0;  // CCD-3 frames registered
   int calibration_pairs = 0;
-  int side_z = 0;  // CCD-2 frames of the Z alignment in the side camera
+  int side_z = 0;  // cycles of the Z alignment in the side camera (side_frames CCD-2 frames each)
 };
 
 class Peg002Procedure : public Procedure {

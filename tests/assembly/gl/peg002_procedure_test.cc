@@ -110,9 +110,9 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
                         "align Z in the side camera (CCD-2)", "go/no-go", "insert"}) {
     EXPECT_NE(stages.find(s), std::string::npos) << s;
   }
-  // Z aligned again at the entrance in CCD-2 from the peg's and the rod's lit silhouettes; each of
-  // those estimates carries the truth. On 36 benches the last one was within -8.2 to +8.6 um of
-  // it where the procedure got to the go/no-go (docs/procedure-peg002.md).
+  // Z aligned again at the entrance in CCD-2 from the rod's silhouettes and the peg's profile;
+  // each of those estimates carries the truth. On 100 benches the last one was within -4.5 to
+  // +2.2 um of it (docs/procedure-peg002.md).
   int side = 0;
   for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) {
     if (r->payload.value("what", "") != "Z in the side camera (CCD-2)") continue;
@@ -120,7 +120,7 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
     ASSERT_TRUE(r->truth);
     const double est = r->payload["errors"]["dz_um"].get<double>(), truth = (*r->truth)["errors"]["dz_um"].get<double>();
     std::printf("[peg002] side camera: hole - tip along Z %.2f um, truth %.2f um\n", est, truth);
-    EXPECT_NEAR(est, truth, 10.0);
+    EXPECT_NEAR(est, truth, 5.0);
   }
   EXPECT_GE(side, 1);
   EXPECT_EQ(side, o.counts.side_z);
@@ -129,6 +129,25 @@ TEST_F(Peg002OnTheBench, InsertsThePegAt3UmPerPixelAgainstTheTruth) {
   int with_truth = 0;
   for (const auto* r : log.of_kind(record_kind::kEstimate, "peg002")) with_truth += r->truth ? 1 : 0;
   EXPECT_GE(with_truth, 4);
+}
+
+// A bench that failed before (`loupe trials --procedure peg002 --seed 3`'s trial 7): its CCD-2
+// points 30 px off, and about the tip's own prediction the peg's end search took the jaws' front,
+// 65 px behind the tip, for it; the side camera's Z read 19 um off and its servo hunted until
+// the cycle budget ran out. Issue 15's targets on it: inserted, lateral error <= 5 um, the
+// go/no-go's prediction covering the truth.
+TEST_F(Peg002OnTheBench, InsertsOnABenchWhoseSideCameraPointsOffAsFarAsTheJawsFromTheTip) {
+  Peg002TrialOptions options = trial_options();
+  options.um_per_px = 3.0;
+  Peg002Trial trial(*base_, 17258234284647617718ull, options, context_.get(), nullptr);
+  const Peg002Outcome o = trial.run();
+  print(o);
+  ASSERT_TRUE(o.success) << o.reason;
+  ASSERT_TRUE(o.at_insertion && o.predicted_lateral_um && o.side_z_error_um);
+  EXPECT_LT(1000 * o.at_insertion->lateral_mm(), 5.0);
+  EXPECT_GE(*o.predicted_lateral_um, 1000 * o.at_insertion->lateral_mm());
+  EXPECT_LT(std::abs(*o.side_z_error_um), 5.0);
+  EXPECT_LE(o.counts.side_z, 4);  // converged, not hunting
 }
 
 // CCD-3's pose prior is the mounting tolerance the bench file declares, also when the bench was
