@@ -22,7 +22,8 @@ struct ShadedEdgeFit {
 };
 
 // `t`, `g`: the profile's samples (t outwards, at least 8, finite). The edge is searched within
-// a0 +- reach_px; sigma > 0 is used as given, sigma <= 0 is searched over [0.3, 4] px in steps of 0.1.
+// a0 +- reach_px; sigma > 0 is used as given, sigma <= 0 is searched over [0.3, 4] px in steps of 0.1
+// and refined between them (a parabola through the best step's neighbours).
 ShadedEdgeFit fit_shaded_edge(const std::vector<double>& t, const std::vector<double>& g, double a0, double reach_px,
                               double sigma);
 
