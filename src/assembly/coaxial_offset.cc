@@ -22,6 +22,19 @@ double median_of(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The points whose offsets lie within 1 px of the offsets' median (empty when fewer than 8,
+// before or after).
+std::vector<Eigen::Vector2d> near_median(const std::vector<Eigen::Vector2d>& points, const std::vector<double>& offsets) {
+  if (offsets.size() < 8) return {};
+  const double m = median_of(offsets);
+  std::vector<Eigen::Vector2d> kept;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (std::abs(offsets[i] - m) <= 1.0) kept.push_back(points[i]);
+  }
+  if (kept.size() < 8) return {};
+  return kept;
+}
+
 // One sigma of a fitted line's offset at a point `from_centre_px` along it from the middle of the
 // stretch it was fitted on (stations spread evenly over `length_px`): the scatter of the
 // stations, over their number, grown by the lever of extrapolating.
@@ -118,14 +131,7 @@ std::vector<Eigen::Vector2d> silhouette_points(const cv::Mat& grey, const Line2d
     points.push_back(centres[i] + f.edge * out);
     offsets.push_back(f.edge);
   }
-  if (offsets.size() < 8) return {};
-  const double m = median_of(offsets);
-  std::vector<Eigen::Vector2d> kept;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (std::abs(offsets[i] - m) <= 1.0) kept.push_back(points[i]);
-  }
-  if (kept.size() < 8) return {};
-  return kept;
+  return near_median(points, offsets);
 }
 
 // A thin cylinder's middle at stations every 2 px along its measured axis between the points
@@ -160,14 +166,7 @@ std::vector<Eigen::Vector2d> bar_middles(const cv::Mat& grey, const Line2d& axis
     middles.push_back(c + f.middle * n);
     offsets.push_back(f.middle);
   }
-  if (offsets.size() < 8) return {};
-  const double m = median_of(offsets);
-  std::vector<Eigen::Vector2d> kept;
-  for (std::size_t i = 0; i < middles.size(); ++i) {
-    if (std::abs(offsets[i] - m) <= 1.0) kept.push_back(middles[i]);
-  }
-  if (kept.size() < 8) return {};
-  return kept;
+  return near_median(middles, offsets);
 }
 
 // How far p lies from `line` along n (px), whichever way the line's normal points.

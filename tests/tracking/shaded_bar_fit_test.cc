@@ -5,30 +5,17 @@
 #include <cmath>
 #include <random>
 
+#include "tracking/blurred_profile.h"
+
 namespace loupe::tracking {
 namespace {
 
-// A profile across a bar of `width` whose middle is at c, its brightness bg + b(u - c) inside,
-// blurred by a Gaussian of sigma: the integral done numerically, not with the fit's closed form.
+using testing::samples;
+
+// A profile across a bar of `width` whose middle is at c, its brightness bg + b(u - c) inside.
 template <typename Brightness>
 std::vector<double> profile(const std::vector<double>& t, double c, double width, double sigma, double bg, Brightness b) {
-  std::vector<double> g;
-  for (double x : t) {
-    double sum = 0, wsum = 0;
-    for (double s = x - 8 * sigma; s <= x + 8 * sigma; s += sigma / 200) {
-      const double w = std::exp(-0.5 * std::pow((x - s) / sigma, 2));
-      sum += w * (std::abs(s - c) < 0.5 * width ? b(s - c) : 0.0);
-      wsum += w;
-    }
-    g.push_back(bg + sum / wsum);
-  }
-  return g;
-}
-
-std::vector<double> samples(double from, double to) {
-  std::vector<double> t;
-  for (double x = from; x <= to + 1e-9; x += 0.25) t.push_back(x);
-  return t;
+  return testing::blurred_profile(t, sigma, bg, [&](double s) { return std::abs(s - c) < 0.5 * width ? b(s - c) : 0.0; });
 }
 
 TEST(ShadedBarFit, FindsTheMiddleOfAPegLitFromOneSide) {

@@ -5,30 +5,17 @@
 #include <cmath>
 #include <random>
 
+#include "tracking/blurred_profile.h"
+
 namespace loupe::tracking {
 namespace {
 
-// A profile across an edge at `a` (t outwards, the part at t < a), the part's brightness
-// bg + p + q (a - s) inside (q < 0: darker inwards), blurred by a Gaussian of sigma: the integral done numerically, not
-// with the fit's closed form.
-std::vector<double> profile(const std::vector<double>& t, double a, double sigma, double bg, double p, double q) {
-  std::vector<double> g;
-  for (double x : t) {
-    double sum = 0, wsum = 0;
-    for (double s = x - 8 * sigma; s <= x + 8 * sigma; s += sigma / 200) {
-      const double w = std::exp(-0.5 * std::pow((x - s) / sigma, 2));
-      sum += w * (s < a ? p + q * (a - s) : 0.0);
-      wsum += w;
-    }
-    g.push_back(bg + sum / wsum);
-  }
-  return g;
-}
+using testing::samples;
 
-std::vector<double> samples(double from, double to) {
-  std::vector<double> t;
-  for (double x = from; x <= to + 1e-9; x += 0.25) t.push_back(x);
-  return t;
+// A profile across an edge at `a` (t outwards, the part at t < a), the part's brightness
+// bg + p + q (a - s) inside (q < 0: darker inwards), blurred by a Gaussian of sigma.
+std::vector<double> profile(const std::vector<double>& t, double a, double sigma, double bg, double p, double q) {
+  return testing::blurred_profile(t, sigma, bg, [&](double s) { return s < a ? p + q * (a - s) : 0.0; });
 }
 
 TEST(ShadedEdgeFit, FindsTheEdgeWhereTheSteepestChangeLiesOutsideIt) {
