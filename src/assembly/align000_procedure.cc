@@ -13,6 +13,7 @@
 #include "calib/calibration_set.h"
 #include "core/error.h"
 #include "hw/simulated_bench.h"
+#include "tracking/coaxial_feature_lines_000.h"
 #include "tracking/feature_lines_000.h"
 #include "tracking/position_error_000.h"
 
@@ -98,6 +99,7 @@ Align000Options Align000Options::fast() {
   o.position_threshold_mm = 0.001;
   o.frames_per_cycle = 3;
   o.coarse_c1_median = true;
+  o.coaxial_feature_lines = true;
   return o;
 }
 
@@ -663,9 +665,88 @@ void Align000Procedure::feature_lines(const Lines& b) {
   const double groove_radius_mm = (0.5 * (g1->point + g1->other)).head<2>().norm();
   const double outer_radius_px = std::abs(sol.z()) * options_.geometry.a_outer_radius_mm / groove_radius_mm;
 
+  // The rows where B's tip meets A's top face in the side cameras: eq (15) compares there.
+  const Datum* top = a.model->find_datum("top_centre");
+  if (top == nullptr) throw Error("A has no top_centre datum");
+  v_ref_c2_ = scene.camera(cam2_).project(a.world_from_model * top->point).y();
+  v_ref_c3_ = scene.camera(cam3_).project(a.world_from_model * top->point).y();
+
   const std::vector<int> which = complete_levers(b, 2);
-  const auto groove_points = tracking::groove_points(levers(b, which), grooves(which), last_fine_.translation);
-  auto one = [&](const std::string& cam, const Eigen::Matrix<double, 2, 3>& rows, const Eigen::Vector2d& v) {
+  const std::vector<tracking::LeverCorners> groove_points =
+      options_.coaxial_feature_lines ? std::vector<tracking::LeverCorners>{}
+                                     : tracking::groove_points(levers(b, which), grooves(which), last_fine_.translation);
+  // For the coaxial feature lines: both parts' silhouettes predicted with B put on A's axis at its
+  // present height, its levers in A's grooves (the models' frames then coincide but for the height).
+  // For the coaxial feature lines: both parts' silhouettes predicted with B put on A's axis at its
+  // present height, its levers in A's grooves (the models' frames then coincide but for the
+  // height). B's turn about the axis relative to camera i's view (on benches as made up to 0.2 deg,
+  // from A's and the camera's mounting) is not measured: it moves the middle of B's silhouettes in
+  // C3 by 0.7 px at 0.2 deg.
+  std::vector<PredictedLine> coaxial_lines;
+  Scene coaxial = scene;
+  if (options_.coaxial_feature_lines) {
+    SceneModel& bm = coaxial.model(options_.geometry.model_b);
+    const double b_height = (a.world_from_model.inverse() * bm.world_from_model.translation()).z();
+    bm.world_from_model = a.world_from_model * Eigen::Translation3d(0.0, 0.0, b_height);
+    coaxial_lines = predict_b_lines(coaxial, options_.geometry);
+    for (PredictedLine& l : predict_a_lines(coaxial, options_.geometry)) coaxial_lines.push_back(std::move(l));
+  }
+  // Where the side lines are, in the side cameras' images at v_ref: as the models put them, and
+  // (with an expected image) as the extraction finds them in the image the camera's optics would
+  // form of the coaxial scene. The two differ by what the defocus does to each silhouette: B's
+  // left one in C2 is two lever corners 2.2 mm apart in depth, found 2-5 px outside it on benches
+  // as made, where its right one (a lever face seen edge-on) and A's are found within 1 px.
+  std::map<std::string, double> found_u;
+  nlohmann::json optics = nlohmann::json::object();
+  const std::map<std::string, double> v_refs = {{cam2_, v_ref_c2_}, {cam3_, v_ref_c3_}};
+  if (options_.coaxial_feature_lines && expected_image_) {
+    for (const auto& [cam, v_ref] : v_refs) {
+      const std::string i = cam.substr(1);
+      const std::vector<std::string> names = {"L_" + i + "a4", "L_" + i + "a5", "L_" + i + "b4", "L_" + i + "b5"};
+      std::vector<PredictedLine> side;
+      for (const PredictedLine& l : coaxial_lines) {
+        if (std::find(names.begin(), names.end(), l.name) != names.end()) side.push_back(l);
+      }
+      const std::vector<MeasuredLine> found = measure_lines(expected_image_(coaxial, cam), side, options_.features);
+      std::map<std::string, double> u;
+      nlohmann::json shift = nlohmann::json::object();
+      for (const MeasuredLine& m : found) {
+        if (!m.found) continue;
+        u[m.predicted.name] = tracking::line_u_at(m.found->line, v_ref);
+        shift[m.predicted.name] = u[m.predicted.name] - tracking::line_u_at(m.predicted.line, v_ref);
+      }
+      if (u.size() == names.size()) {
+        found_u.insert(u.begin(), u.end());
+        optics[cam] = {{"found_minus_geometric_px", shift}};
+      } else {
+        optics[cam] = {{"not_used", "not every side line was found in the expected image"}, {"found", shift}};
+      }
+    }
+  }
+  auto predicted_u = [&](const std::string& name, double v) {
+    if (auto it = found_u.find(name); it != found_u.end()) return it->second;
+    for (const PredictedLine& l : coaxial_lines) {
+      if (l.name == name) return tracking::line_u_at(l.line, v);
+    }
+    throw Error("coaxial feature lines: no prediction of " + name);
+  };
+  auto one = [&](const std::string& cam, const Eigen::Matrix<double, 2, 3>& rows, const Eigen::Vector2d& v,
+                 double v_ref) {
+    const std::string i = cam.substr(1);
+    const Line2d& a_left = line(a_lines_, "L_" + i + "a4");
+    const Line2d& a_right = line(a_lines_, "L_" + i + "a5");
+    if (options_.coaxial_feature_lines) {
+      tracking::CoaxialFeatureInput in;
+      in.a_left = a_left;
+      in.a_right = a_right;
+      in.v_ref = v_ref;
+      in.predicted_a_left_u = predicted_u("L_" + i + "a4", v_ref);
+      in.predicted_a_right_u = predicted_u("L_" + i + "a5", v_ref);
+      const double middle = 0.5 * (in.predicted_a_left_u + in.predicted_a_right_u);
+      in.predicted_b_left_from_a_middle_px = predicted_u("L_" + i + "b4", v_ref) - middle;
+      in.predicted_b_right_from_a_middle_px = predicted_u("L_" + i + "b5", v_ref) - middle;
+      return tracking::coaxial_feature_lines(in);
+    }
     tracking::FeatureLineInput in;
     in.groove_points = groove_points;
     in.a_centre_c1 = sol.head<2>();
@@ -673,21 +754,18 @@ void Align000Procedure::feature_lines(const Lines& b) {
     in.view_direction = v;
     in.j2 = *calibration_.j2;
     in.j3_rows = rows;
-    const std::string i = cam.substr(1);
-    in.a_left = line(a_lines_, "L_" + i + "a4");
-    in.a_right = line(a_lines_, "L_" + i + "a5");
+    in.a_left = a_left;
+    in.a_right = a_right;
     return tracking::feature_lines(in);
   };
-  lines_c2_ = one(cam2_, calibration_.j3->topRows<2>(), *calibration_.v2_prime);
-  lines_c3_ = one(cam3_, calibration_.j3->bottomRows<2>(), *calibration_.v3_prime);
-  // The rows where B's tip meets A's top face in the side cameras: eq (15) compares there.
-  const Datum* top = a.model->find_datum("top_centre");
-  if (top == nullptr) throw Error("A has no top_centre datum");
-  v_ref_c2_ = scene.camera(cam2_).project(a.world_from_model * top->point).y();
-  v_ref_c3_ = scene.camera(cam3_).project(a.world_from_model * top->point).y();
-  log_estimate("A's feature lines (eqs 13-14)", nlohmann::json::object(),
+  lines_c2_ = one(cam2_, calibration_.j3->topRows<2>(), *calibration_.v2_prime, v_ref_c2_);
+  lines_c3_ = one(cam3_, calibration_.j3->bottomRows<2>(), *calibration_.v3_prime, v_ref_c3_);
+  log_estimate(options_.coaxial_feature_lines ? "A's feature lines (B's silhouettes on A's axis, from the models)"
+                                               : "A's feature lines (eqs 13-14)",
+               nlohmann::json::object(),
                {{"a_centre_c1_px", vec_json(sol.head<2>())},
                 {"a_outer_radius_px", outer_radius_px},
+                {"expected_images", optics},
                 {"displacement_2s1_px", vec_json(lines_c2_.left_displacement_px)},
                 {"displacement_2s2_px", vec_json(lines_c2_.right_displacement_px)},
                 {"displacement_3s1_px", vec_json(lines_c3_.left_displacement_px)},

@@ -40,6 +40,7 @@
 #include <vector>
 
 #include "assembly/alignment_truth.h"
+#include "assembly/expected_image.h"
 #include "assembly/paper000_features.h"
 #include "assembly/prediction_shift.h"
 #include "assembly/pi_controller.h"
@@ -94,6 +95,11 @@ struct Align000Options {
   // C1 lines and region are then moved back by it. 0: off (the paper's procedure).
   double focus_probe_mm = 0.4;
   int focus_probe_frames = 3;
+  // The targets of eq (15) from B's own lever corners about B's centre in C1, put on A's axis in
+  // each side camera (tracking/coaxial_feature_lines_000.h), instead of eqs (13)-(14)'s groove
+  // points: those lie the clearance out from B's corners (2.5 um of bias in X on paper 000's
+  // parts) and eq (14) carries 0.5-1 mm through J3i J2^+. false: the paper's eqs (13)-(14).
+  bool coaxial_feature_lines = false;
   // Frames measured per control cycle, each line their median (line_median.h): one frame's
   // lines scatter by about 0.05 deg and half a pixel, which a deadbeat controller chases.
   int frames_per_cycle = 1;
@@ -144,7 +150,8 @@ struct Align000Options {
   static Align000Options paper();
   // A deadbeat controller (Kp 0, Ki 1: each cycle moves by the whole estimated error, the
   // calibrated Jacobians being the model) on the median of 3 frames per cycle, with thresholds
-  // at what the measurement and the stages resolve (orientation 0.03 deg; manipulator: 1 um).
+  // at what the measurement and the stages resolve (orientation 0.03 deg; manipulator: 1 um),
+  // C1's median over the levers and the coaxial feature lines.
   static Align000Options fast();
   // Throws loupe::Error naming the bad option.
   void check() const;
@@ -180,6 +187,12 @@ class Align000Procedure : public Procedure {
             "measure A", "move B back, refocus C1 on B", "coarse orientation", "fine orientation",
             "A's feature lines", "position", "insert"};
   }
+
+  // The image a camera's optics would form of a believed scene (expected_image.h): with it, the
+  // coaxial feature lines place B's silhouettes where the extraction finds them in the expected
+  // image of B coaxial with A, not where the geometry puts them (the defocus moves some by
+  // pixels). Without it (the default), the geometry's.
+  void set_expected_image(ExpectedImage expected_image) { expected_image_ = std::move(expected_image); }
 
   const Align000Counts& counts() const { return counts_; }
   // The true alignment error (simulated bench only) at the end of position alignment, i.e.
@@ -264,6 +277,7 @@ class Align000Procedure : public Procedure {
   Align000Options options_;
   ProcedureLog log_;
   const hw::SimulatedBench* simulated_ = nullptr;  // when the bench is the simulated one (truth)
+  ExpectedImage expected_image_;
 
   std::vector<std::string> platform_axes_, manipulator_axes_;
   std::string focus_axis_;

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/units.h"
+#include "render/egl_context.h"
 
 namespace loupe::assembly {
 
@@ -96,7 +97,12 @@ Align000Trial::Align000Trial(const hw::BenchConfig& base, std::uint64_t seed, co
                              GlContext* context, Session* session)
     : config_(align000_trial_bench(base, seed, options)), seed_(seed), options_(options), session_(session) {
   options_.check();
+  if (context == nullptr) {
+    own_context_ = EglContext::create();
+    context = own_context_.get();
+  }
   bench_ = std::make_unique<hw::SimulatedBench>(config_, context);
+  imager_ = std::make_unique<ExpectedImager>(*context, config_);
 }
 
 const JacobianCalibrationResult* Align000Trial::calibration() const {
@@ -126,6 +132,7 @@ void Align000Trial::align(const Align000Calibration& calibration, Align000Outcom
   outcome.seed = seed_;
   if (!outcome.initial_error) outcome.initial_error = alignment_error(bench_->world().true_scene());
   procedure_ = std::make_unique<Align000Procedure>(*bench_, config_, calibration, session_, options_.procedure);
+  procedure_->set_expected_image(expected_image());
   while (!is_finished(procedure_->state()) && procedure_->steps() < options_.max_procedure_steps) procedure_->step();
   if (!is_finished(procedure_->state())) {
     procedure_->abort("did not finish within " + std::to_string(options_.max_procedure_steps) + " steps");

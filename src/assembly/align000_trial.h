@@ -19,6 +19,7 @@
 #include <string>
 
 #include "assembly/align000_procedure.h"
+#include "assembly/expected_image.h"
 #include "assembly/jacobian_calibration_run.h"
 #include "assembly/trial_statistics.h"
 #include "hw/bench_config.h"
@@ -84,6 +85,9 @@ class Align000Trial {
   void align(const Align000Calibration& calibration, Align000Outcome& outcome);
 
   hw::SimulatedBench& bench() { return *bench_; }
+  // The images the bench's cameras would take of a believed scene (on the bench's context), for
+  // Align000Procedure::set_expected_image; valid while the trial lives.
+  ExpectedImage expected_image() { return imager_->function(); }
   const hw::BenchConfig& config() const { return config_; }
   const JacobianCalibrationResult* calibration() const;
   const Align000Procedure* procedure() const { return procedure_.get(); }
@@ -93,7 +97,9 @@ class Align000Trial {
   std::uint64_t seed_;
   Align000TrialOptions options_;
   Session* session_;
+  std::unique_ptr<GlContext> own_context_;  // when none was given: the bench's and the imager's
   std::unique_ptr<hw::SimulatedBench> bench_;
+  std::unique_ptr<ExpectedImager> imager_;
   std::unique_ptr<JacobianCalibrationRun> calibration_run_;
   std::unique_ptr<Align000Procedure> procedure_;
 };

@@ -120,8 +120,10 @@ class Align000SimulatedBench : public WorkstationBench {
       throw Error("align000 needs the image Jacobians (missing: " + list +
                   "): run the Jacobian calibration first, or open a calibration set that has them");
     }
-    return std::make_unique<Align000Procedure>(trial_->bench(), trial_->config(), jacobians_, session,
-                                               options_.procedure);
+    auto procedure = std::make_unique<Align000Procedure>(trial_->bench(), trial_->config(), jacobians_, session,
+                                                         options_.procedure);
+    procedure->set_expected_image(trial_->expected_image());
+    return procedure;
   }
   void finished(Procedure& p) override {
     if (auto* run = dynamic_cast<JacobianCalibrationRun*>(&p); run && run->state() == ProcedureState::kSucceeded) {

@@ -44,6 +44,7 @@ class Align000OnTheBench : public ::testing::Test {
     ASSERT_TRUE(calibration_);
     config_ = align000_trial_bench(*base_, kSeed, Align000TrialOptions{});
     bench_ = std::make_unique<hw::SimulatedBench>(config_, context_.get());
+    imager_ = std::make_unique<ExpectedImager>(*context_, config_);
     folder_ = std::filesystem::temp_directory_path() /
               ("loupe_align000_gl_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     std::filesystem::remove_all(folder_);
@@ -75,6 +76,7 @@ class Align000OnTheBench : public ::testing::Test {
   static inline std::unique_ptr<Align000Calibration> calibration_;
   hw::BenchConfig config_;
   std::unique_ptr<hw::SimulatedBench> bench_;
+  std::unique_ptr<ExpectedImager> imager_;  // as the trials give the procedure (expected_image.h)
   std::filesystem::path folder_;
 };
 
@@ -84,6 +86,7 @@ TEST_F(Align000OnTheBench, AlignsAndInsertsWithinThePapersErrorsPausedAndResumed
     Session session(folder_);
     session.set_bench_clock([this] { return bench_->world().clock().now_s(); });
     Align000Procedure p(*bench_, config_, *calibration_, &session, Align000Options::fast());
+    p.set_expected_image(imager_->function());
     ASSERT_TRUE(run_until(p, "coarse orientation")) << p.reason();
     // Paused: steps do nothing, the bench's clock stands still.
     p.pause();
