@@ -100,6 +100,7 @@ Align000Options Align000Options::fast() {
   o.frames_per_cycle = 3;
   o.coarse_c1_median = true;
   o.coaxial_feature_lines = true;
+  o.fine_corners_at_model_width = true;
   return o;
 }
 
@@ -619,7 +620,15 @@ bool Align000Procedure::fine(const Lines& b) {
   enter_stage("fine orientation");
   ++counts_.fine;
   fine_levers_ = complete_levers(b, 2);
-  const auto corners = tracking::lever_corners(levers(b, fine_levers_));
+  auto corners = tracking::lever_corners(levers(b, fine_levers_));
+  if (options_.fine_corners_at_model_width) {
+    const SceneModel& bm = nominal_now().model(options_.geometry.model_b);
+    const Datum* p1 = bm.model->find_datum("P1");
+    const Datum* q1 = bm.model->find_datum("Q1");
+    if (p1 == nullptr || q1 == nullptr) throw Error("B has no P1, Q1 datums (its lever corners)");
+    const double px_per_mm = std::abs(a_centre_and_groove_distance().z()) / groove_radius_mm();
+    corners = tracking::corners_at_width(corners, (p1->point - q1->point).norm() * px_per_mm);
+  }
   last_fine_ = tracking::fine_orientation(corners, grooves(fine_levers_), region_, options_.fine);
   nlohmann::json in_p = nlohmann::json::array(), in_q = nlohmann::json::array();
   for (bool v : last_fine_.p_in_region) in_p.push_back(v);
@@ -645,11 +654,7 @@ bool Align000Procedure::fine(const Lines& b) {
   return false;
 }
 
-void Align000Procedure::feature_lines(const Lines& b) {
-  enter_stage("A's feature lines");
-  // A's axis in C1: the point at equal distance from the three groove lines (they are chords at
-  // the same radius, oriented alike around the axis); the distance gives A's scale in C1's image,
-  // and with it the outer radius (no nominal px/mm enters).
+Eigen::Vector3d Align000Procedure::a_centre_and_groove_distance() const {
   const std::vector<Line2d> g = grooves({1, 2, 3});
   Eigen::MatrixXd m(static_cast<int>(g.size()), 3);
   Eigen::VectorXd rhs(static_cast<int>(g.size()));
@@ -657,13 +662,25 @@ void Align000Procedure::feature_lines(const Lines& b) {
     m.row(static_cast<int>(r)) << g[r].a, g[r].b, -1.0;
     rhs(static_cast<int>(r)) = -g[r].c;
   }
-  const Eigen::Vector3d sol = m.colPivHouseholderQr().solve(rhs);
-  const Scene scene = nominal_now();
-  const SceneModel& a = scene.model(options_.geometry.model_a);
+  return m.colPivHouseholderQr().solve(rhs);
+}
+
+double Align000Procedure::groove_radius_mm() const {
+  const SceneModel& a = nominal_now().model(options_.geometry.model_a);
   const Datum* g1 = a.model->find_datum("groove_1");
   if (g1 == nullptr || g1->kind != Datum::Kind::kSegment) throw Error("A has no groove_1 segment datum");
-  const double groove_radius_mm = (0.5 * (g1->point + g1->other)).head<2>().norm();
-  const double outer_radius_px = std::abs(sol.z()) * options_.geometry.a_outer_radius_mm / groove_radius_mm;
+  return (0.5 * (g1->point + g1->other)).head<2>().norm();
+}
+
+void Align000Procedure::feature_lines(const Lines& b) {
+  enter_stage("A's feature lines");
+  // A's axis in C1: the point at equal distance from the three groove lines (they are chords at
+  // the same radius, oriented alike around the axis); the distance gives A's scale in C1's image,
+  // and with it the outer radius (no nominal px/mm enters).
+  const Eigen::Vector3d sol = a_centre_and_groove_distance();
+  const Scene scene = nominal_now();
+  const SceneModel& a = scene.model(options_.geometry.model_a);
+  const double outer_radius_px = std::abs(sol.z()) * options_.geometry.a_outer_radius_mm / groove_radius_mm();
 
   // The rows where B's tip meets A's top face in the side cameras: eq (15) compares there.
   const Datum* top = a.model->find_datum("top_centre");

@@ -4,9 +4,11 @@
 //   A -> measure A (C1: groove lines L_ar, region R; C2, C3: A's side lines L_ia4, L_ia5) -> move B
 //   back, refocus C1 on B -> coarse orientation (eqs 7-8, inv(J1), PI) until below the threshold
 //   about each axis -> fine orientation (eqs 9-12, steps of epsilon about Z) -> A's feature lines
-//   (eqs 13-14, V_i') -> position (eq 15, pinv(J3), PI on the manipulator's X, Y) until below the
-//   threshold -> insert about 10 % of B's length, along A's axis as C2 and C3 see it (the
-//   paper inserts along the manipulator's Z; its A is vertical on the rotation platform).
+//   (eqs 13-14, V_i'; or, with coaxial_feature_lines, B's silhouettes as the parts' models put them
+//   coaxially, found in the expected image) -> position (eq 15, pinv(J3), PI on the manipulator's
+//   X, Y) until below the threshold -> insert about 10 % of B's length, along A's axis as C2 and
+//   C3 see it (the paper inserts along the manipulator's Z; its A is vertical on the rotation
+//   platform).
 //
 // One difference from the paper, forced by the bench: paper 000's platform turns A, so its
 // orientation loop re-measures A while B stays away. assets/benches/paper000.json's platform
@@ -100,6 +102,11 @@ struct Align000Options {
   // points: those lie the clearance out from B's corners (2.5 um of bias in X on paper 000's
   // parts) and eq (14) carries 0.5-1 mm through J3i J2^+. false: the paper's eqs (13)-(14).
   bool coaxial_feature_lines = false;
+  // Fine orientation tests B's corners at the levers' width as made (B's model, in C1's scale of
+  // A's grooves), about the middle of each lever's corners as found (tracking::corners_at_width):
+  // C1 finds the levers' side edges 1-2 px wide each, which put corners of two levers into R at
+  // once on benches as made. false: the corners as found (the paper's).
+  bool fine_corners_at_model_width = false;
   // Frames measured per control cycle, each line their median (line_median.h): one frame's
   // lines scatter by about 0.05 deg and half a pixel, which a deadbeat controller chases.
   int frames_per_cycle = 1;
@@ -151,7 +158,7 @@ struct Align000Options {
   // A deadbeat controller (Kp 0, Ki 1: each cycle moves by the whole estimated error, the
   // calibrated Jacobians being the model) on the median of 3 frames per cycle, with thresholds
   // at what the measurement and the stages resolve (orientation 0.03 deg; manipulator: 1 um),
-  // C1's median over the levers and the coaxial feature lines.
+  // C1's median over the levers, the corners at the levers' width and the coaxial feature lines.
   static Align000Options fast();
   // Throws loupe::Error naming the bad option.
   void check() const;
@@ -269,6 +276,10 @@ class Align000Procedure : public Procedure {
   std::vector<int> complete_levers(const Lines& b, int at_least) const;
   std::vector<tracking::LeverLines> levers(const Lines& b, const std::vector<int>& which) const;
   std::vector<Line2d> grooves(const std::vector<int>& which) const;
+  // A's centre in C1 (px) and the distance of its groove lines from it (px): the point equidistant
+  // from the three lines, which are chords at one radius.
+  Eigen::Vector3d a_centre_and_groove_distance() const;
+  double groove_radius_mm() const;  // from A's model
   const Line2d& line(const Lines& lines, const std::string& name) const;
 
   hw::Bench& bench_;

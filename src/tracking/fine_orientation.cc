@@ -55,6 +55,18 @@ std::vector<LeverCorners> lever_corners(const std::vector<LeverLines>& levers) {
   return out;
 }
 
+std::vector<LeverCorners> corners_at_width(const std::vector<LeverCorners>& corners, double width_px) {
+  if (!(width_px > 0.0)) throw Error("lever corners: the lever's width must be > 0 px");
+  std::vector<LeverCorners> out;
+  for (std::size_t r = 0; r < corners.size(); ++r) {
+    const Eigen::Vector2d d = corners[r].p - corners[r].q;
+    if (!(d.norm() > 1e-9)) throw Error("lever corners: lever " + std::to_string(r + 1) + "'s P and Q coincide");
+    const Eigen::Vector2d middle = 0.5 * (corners[r].p + corners[r].q), half = 0.5 * width_px * d.normalized();
+    out.push_back({middle + half, middle - half});
+  }
+  return out;
+}
+
 double corner_distance_sum(const std::vector<LeverCorners>& corners, const std::vector<Line2d>& groove_lines,
                            const Eigen::Vector2d& translation) {
   check_pairs(corners, groove_lines);

@@ -39,6 +39,13 @@ struct LeverCorners {
 // Eq (9) for each lever; throws loupe::Error naming the lever when two lines are parallel.
 std::vector<LeverCorners> lever_corners(const std::vector<LeverLines>& levers);
 
+// Each lever's corners moved along its face, apart or together about their middle, to width_px
+// apart: a lever's width as made, where its side edges were found wider or narrower (in C1 the
+// side edges of B's levers come out 1-2 px outside each, so the corners stood 2-4 px too far
+// apart and fell into A's region R, inside the grooves' 4.3 px of clearance). Throws loupe::Error
+// for a width <= 0 or a lever whose corners coincide.
+std::vector<LeverCorners> corners_at_width(const std::vector<LeverCorners>& corners, double width_px);
+
 enum class FineObjective { kL1, kLeastSquares };
 
 // (u_t, v_t) minimising S (eq 10) over the corners translated to (u - u_t, v - v_t), the corners

@@ -138,6 +138,26 @@ TEST(FineOrientation, CornersAreTheLineIntersections) {
   EXPECT_THROW(lever_corners(bad), Error);
 }
 
+TEST(FineOrientation, CornersAtTheLeversWidthKeepTheirMiddleAndFace) {
+  // Corners found 1.5 px outside each side edge (the lever 3 px too wide), the whole lever 4 px off.
+  auto corners = lever_corners(b_levers(0.0, {4.0, -4.0}));
+  for (LeverCorners& c : corners) {
+    const Eigen::Vector2d along = (c.p - c.q).normalized();
+    c.p += 1.5 * along;
+    c.q -= 1.5 * along;
+  }
+  const auto at_width = corners_at_width(corners, 0.6 * kS);
+  const auto truth = lever_corners(b_levers(0.0, {4.0, -4.0}));
+  ASSERT_EQ(at_width.size(), 3u);
+  for (std::size_t r = 0; r < 3; ++r) {
+    EXPECT_LT((at_width[r].p - truth[r].p).norm(), 1e-9) << r;
+    EXPECT_LT((at_width[r].q - truth[r].q).norm(), 1e-9) << r;
+  }
+  EXPECT_THROW(corners_at_width(corners, 0.0), Error);
+  corners[1].q = corners[1].p;
+  EXPECT_THROW(corners_at_width(corners, 0.6 * kS), Error);
+}
+
 TEST(FineOrientation, TranslationMinimisesTheDistanceSumBothWays) {
   const Eigen::Vector2d shift(11.3, -6.8);
   const auto corners = lever_corners(b_levers(0.0, shift));
