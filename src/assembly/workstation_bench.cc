@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "assembly/align000_trial.h"
+#include "assembly/expected_image.h"
 #include "assembly/paper000_features.h"
 #include "assembly/peg002_trial.h"
 #include "core/error.h"
@@ -141,10 +142,14 @@ class Align000SimulatedBench : public WorkstationBench {
 // Real drivers (hardware/bench.h's open_bench). Procedures need their calibration from the set.
 class HardwareWorkstationBench : public WorkstationBench {
  public:
-  HardwareWorkstationBench(const hw::BenchConfig& config, const WorkstationBenchOptions& o)
+  HardwareWorkstationBench(const hw::BenchConfig& config, const WorkstationBenchOptions& o, GlContext& context)
       : config_(config), paper_(paper_of(config, o.procedure)) {
     bench_ = hw::open_bench(config_, false);
     if (!o.calibration_file.empty()) load_calibration(o.calibration_file);
+    // align000's expected images need each camera's optics: only where the bench file declares them.
+    bool declared = !config_.cameras.empty();
+    for (const hw::CameraImagingConfig& c : config_.cameras) declared = declared && !c.imaging.is_null();
+    if (declared) imager_ = std::make_unique<ExpectedImager>(context, config_);
   }
   hw::Bench& bench() override { return *bench_; }
   const hw::BenchConfig& config() const override { return config_; }
@@ -165,7 +170,9 @@ class HardwareWorkstationBench : public WorkstationBench {
       if (const auto m = c.missing(); !m.empty()) {
         throw Error("align000 needs the image Jacobians, which " + calibration_file_.string() + " lacks");
       }
-      return std::make_unique<Align000Procedure>(*bench_, config_, c, session, Align000Options::fast());
+      auto procedure = std::make_unique<Align000Procedure>(*bench_, config_, c, session, Align000Options::fast());
+      if (imager_) procedure->set_expected_image(imager_->function());
+      return procedure;
     }
     Peg002Calibration c;
     const auto& ccd3 = calibration_->camera(Peg002Options{}.ccd3);
@@ -180,6 +187,7 @@ class HardwareWorkstationBench : public WorkstationBench {
   hw::BenchConfig config_;
   std::string paper_;
   std::unique_ptr<hw::Bench> bench_;
+  std::unique_ptr<ExpectedImager> imager_;  // null where the bench file declares no optics
 };
 
 }  // namespace
@@ -263,7 +271,7 @@ OverlayCamera WorkstationBench::overlay_camera(const std::string& name, const Sc
 std::unique_ptr<WorkstationBench> open_workstation_bench(const WorkstationBenchOptions& o, GlContext& context) {
   o.check();
   const hw::BenchConfig config = hw::load_bench_config(o.bench_file);
-  if (config.hardware && !o.simulate) return std::make_unique<HardwareWorkstationBench>(config, o);
+  if (config.hardware && !o.simulate) return std::make_unique<HardwareWorkstationBench>(config, o, context);
   if (paper_of(config, o.procedure) == "peg002") return std::make_unique<Peg002SimulatedBench>(config, o, context);
   return std::make_unique<Align000SimulatedBench>(config, o, context);
 }

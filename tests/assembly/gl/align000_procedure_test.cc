@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <memory>
 #include <set>
 
@@ -175,6 +176,28 @@ TEST_F(Align000OnTheBench, RefusesToStartWithoutTheCalibration) {
   EXPECT_NE(p.reason().find("refusing to start"), std::string::npos);
   EXPECT_NE(p.reason().find("J1, J2, J3, V2', V3'"), std::string::npos) << p.reason();
   EXPECT_EQ(bench_->world().clock().now_s(), 0.0);
+}
+
+// A bench as made where fine orientation found lever 2's P and lever 3's Q in A's region R at
+// once and stopped (trial 4 of `loupe trials --seed 7`): C1 finds the levers' side edges outside
+// each, 2.0-3.7 px too wide in all, inside the grooves' 4.3 px of clearance. With the corners at
+// the levers' width it aligns and inserts (1.85 um, 0.043 deg here), as a trial does.
+TEST(Align000OnABenchAsMade, TheBenchWhoseCornersFellIntoRBothWaysAlignsAndInserts) {
+  auto context = EglContext::create();
+  const hw::BenchConfig base = hw::load_bench_config(source_dir() / "assets/benches/paper000.json");
+  Align000Trial trial(base, 6447931814288417549ull, Align000TrialOptions{}, context.get());
+  const Align000Outcome outcome = trial.run();
+  ASSERT_TRUE(outcome.success) << outcome.stage << ": " << outcome.reason;
+  ASSERT_TRUE(outcome.final_error);
+  std::cout << "[ align000 ] " << outcome.final_error->orientation_error_deg() << " deg, "
+            << outcome.final_error->position_error_um() << " um, control steps " << outcome.counts.control_steps << "\n";
+  EXPECT_GE(outcome.counts.fine, 1);
+  EXPECT_LT(outcome.final_error->orientation_error_deg(), 0.05);  // issue 15's target
+  EXPECT_LT(outcome.final_error->position_error_um(), 2.0);       // paper 000's accuracy
+  EXPECT_LE(outcome.counts.control_steps, 12);                    // issue 15's target
+  ASSERT_TRUE(outcome.after_insertion);
+  EXPECT_LT(outcome.after_insertion->gap_mm, -2.5);
+  EXPECT_FALSE(trial.bench().world().contact());
 }
 
 }  // namespace
