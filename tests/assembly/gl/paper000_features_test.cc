@@ -220,7 +220,9 @@ TEST(Paper000Features, LinesAndRelativePoseOnTheSimulatedBench) {
               << grooves[i].signed_distance(fine.translated[i].q) << " px from L_a (translated); in R: "
               << fine.p_in_region[i] << ", " << fine.q_in_region[i] << "\n";
     EXPECT_TRUE(fine.p_in_region[i]) << i;
-    if (q_from_line > 2.5) EXPECT_FALSE(fine.q_in_region[i]) << i;
+    if (q_from_line > 2.5) {
+      EXPECT_FALSE(fine.q_in_region[i]) << i;
+    }
     any_q = any_q || fine.q_in_region[i];
   }
   EXPECT_EQ(fine.delta_theta_c1_rad, any_q ? 0.0 : deg_to_rad(0.03));
