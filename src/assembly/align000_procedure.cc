@@ -693,8 +693,6 @@ void Align000Procedure::feature_lines(const Lines& b) {
       options_.coaxial_feature_lines ? std::vector<tracking::LeverCorners>{}
                                      : tracking::groove_points(levers(b, which), grooves(which), last_fine_.translation);
   // For the coaxial feature lines: both parts' silhouettes predicted with B put on A's axis at its
-  // present height, its levers in A's grooves (the models' frames then coincide but for the height).
-  // For the coaxial feature lines: both parts' silhouettes predicted with B put on A's axis at its
   // present height, its levers in A's grooves (the models' frames then coincide but for the
   // height). B's turn about the axis relative to camera i's view (on benches as made up to 0.2 deg,
   // from A's and the camera's mounting) is not measured: it moves the middle of B's silhouettes in
